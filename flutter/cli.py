@@ -540,7 +540,7 @@ def build_parser():
         return p
 
     p = add("study", "the main job: full chain on built-in cases, Markdown report", cmd_study)
-    p.add_argument("case", nargs="?", default=None, help="section | compressor (default: both)")
+    p.add_argument("case", nargs="?", default=None, help="section | compressor | wing (default: section and compressor)")
     p.add_argument("--out", default="report",
                    help="report folder; written in a temporary folder and moved into place at the end "
                         "(an existing report folder is replaced)")

@@ -131,3 +131,17 @@ def test_goland_dlm_against_strip_theory():
         ratios.append(Vd / Vs)
     assert 1.08 < ratios[0] < 1.2
     assert 1.0 < ratios[1] < 1 + 0.6 * (ratios[0] - 1)
+
+
+def test_wing_study_case():
+    """`flutter study wing`: the Nastran-like table cut at the first k above omega_max b / V_min."""
+    from flutter import study
+
+    assert "wing" in study.CASES
+    case = study.dlm_wing_case()
+    tab = case.table
+    assert case.system.n_modes == tab.n_modes == 10
+    k_need = np.sqrt(np.diag(case.system.K)).max() * tab.reference_length / case.velocities.min()
+    assert tab.k[-2] < k_need <= tab.k[-1]
+    np.testing.assert_array_equal(tab.k, NASTRAN_K[:tab.n_k])
+    assert not tab.A[:, case.meta["uncoupled"]].any()

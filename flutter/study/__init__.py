@@ -21,7 +21,8 @@ from ._pipeline import StudyCase, run_case
 from ._runner import run_study
 from ._tasks import formulation_task, phase_sweep_task, selection_task
 
-__all__ = ["StudyCase", "run_case", "run_study", "typical_section_case", "compressor_row_cases", "default_cases",
+__all__ = ["StudyCase", "run_case", "run_study", "typical_section_case", "compressor_row_cases", "dlm_wing_case",
+           "default_cases",
            "CASES", "BLADE_MODES", "BLADE_MODE_NAMES", "selection_task", "formulation_task", "phase_sweep_task"]
 
 
@@ -122,9 +123,55 @@ def _relabel(table, names):
     return rfa.GAFTable(table.k, table.A, table.reference_length, labels=names, meta=table.meta)
 
 
+def dlm_wing_case(mach=0.5, velocities=None):
+    """The Nastran-like DLM wing (:func:`flutter.cases.nastran_like_wing`) at one Mach number.
+
+    10 mass-normalised modes (rigid plunge and pitch, 6 wing modes, 2 in-plane modes with
+    zero rows and columns), the Mach 0.5 table at Nastran's reduced frequencies up to the
+    first k above omega_max b / V_min (the speeds of interest need no more; the k = 10 end of
+    a DLM table is not converged), speeds 120-240 m/s at sea level.
+    """
+    import rfa
+    from ..cases import nastran_like_wing
+
+    wing = nastran_like_wing(machs=(mach,))
+    V = np.linspace(120.0, 240.0, 41) if velocities is None else np.asarray(velocities, dtype=float)
+    full = wing.gaf()
+    k_need = wing.frequencies.max() * wing.reference_length / V.min()
+    n_k = min(full.n_k, int(np.searchsorted(full.k, k_need)) + 1)
+    table = rfa.GAFTable(full.k[:n_k], full.A[:n_k], reference_length=full.reference_length, labels=full.labels,
+                         meta=full.meta)
+    f = wing.frequencies / (2 * np.pi)
+    modes = ", ".join(f"{lab} {fi:.1f}" for lab, fi in zip(wing.labels, f))
+    return StudyCase(
+        name="wing",
+        title=f"DLM wing (Goland, free-free, Nastran-like table), Mach {mach:g}",
+        system=wing.system,
+        table=table,
+        velocities=V,
+        max_states=6,
+        tol=5e-2,
+        units=SI_HZ,
+        description=(
+            f"Goland wing as a half model with half a fuselage: {wing.n_modes} normal modes, mass-normalised "
+            f"(M = I, K = diag(omega^2)): {modes} Hz; rigid plunge and pitch have zero stiffness, the in-plane "
+            f"modes {', '.join(wing.labels[i] for i in wing.uncoupled)} have no aerodynamic coupling (zero rows and "
+            f"columns of A: their aerodynamic damping is exactly zero, which is not flutter). Doublet lattice "
+            f"(panelaero), {wing.mesh.n_panels} boxes with the mirror image, Mach {mach:g}, "
+            f"k = omega b / V with b = {wing.reference_length:.4g} m (Nastran's REFC/2), the table's "
+            f"{table.n_k} k from {table.k[0]:g} to {table.k[-1]:g} (omega_max b / V_min = {k_need:.2f}), "
+            f"sea-level density {wing.system.density:g} kg/m^3. Reference: p-k on the coupled modes "
+            f"(in-plane modes removed) gives bending-torsion flutter near 170 m/s, 10.9 Hz at Mach 0.5."
+        ),
+        meta={"mach": float(mach), "n_panels": int(wing.mesh.n_panels), "rigid": wing.rigid.tolist(),
+              "uncoupled": wing.uncoupled.tolist()},
+    )
+
+
 CASES = {
     "section": lambda: [typical_section_case()],
     "compressor": compressor_row_cases,
+    "wing": lambda: [dlm_wing_case()],
 }
 
 
