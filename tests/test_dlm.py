@@ -160,11 +160,15 @@ def _geometric(n, first, total):
     return np.r_[0.0, np.cumsum(first * r ** np.arange(n)) / total]
 
 
-def test_section_lift_against_theodorsen():
-    """Mid-span lift of an aspect ratio 40 wing at M = 0 within 5 % of Theodorsen at k = 0.1-1 (b = 0.5)."""
+@pytest.mark.parametrize("method", ["parabolic", "quartic"])
+def test_section_lift_against_theodorsen(method):
+    """Mid-span lift of an aspect ratio 40 wing at M = 0 within 5 % of Theodorsen at k = 0.1-1 (b = 0.5).
+
+    Measured: parabolic 0.5-2.0 %, quartic 0.2-3.3 % (boxes of aspect ratio 2 at mid-span; with
+    boxes of aspect ratio 8 the parabolic kernel is 6.6 % off at k = 1, the quartic 2.2 %)."""
     b, k = 0.5, np.array([0.1, 0.3, 0.6, 1.0])
     mesh = planform(20.0, 2 * b, n_chord=8, n_span=_geometric(10, 0.25, 20.0))  # narrow strips at mid-span
-    dlm = DoubletLattice(mesh, symmetry="symmetric")
+    dlm = DoubletLattice(mesh, symmetry="symmetric", method=method)
     xj = mesh.point_j[:, 0]
     # plunge up by b (h/b = -1 in Theodorsen's h-down convention) and pitch about mid-chord (a = 0)
     H = np.stack([np.full_like(xj, b), -(xj - b)], axis=1)

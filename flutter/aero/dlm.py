@@ -69,7 +69,8 @@ keep tables fast here:
   offsets cover all offsets of the mesh (the product of two sparse rulers: about
   :math:`2\sqrt{D}` marks for D rows or strips), and the full matrix is gathered from it.
   This is exact (the same kernel values, to rounding; tested against the direct
-  evaluation) and 10-50 times faster for a few hundred boxes.
+  evaluation): on the Goland half wing with 96 and 240 boxes (192 and 480 with the image)
+  panelaero runs on 45 and 72 boxes and a table is 14-18 and 40-43 times faster.
 
 See ``studies/dlm_benchmark.py``.
 
@@ -377,8 +378,9 @@ class DoubletLattice:
         None: the mesh alone. Otherwise the mesh is a right half (y >= 0) solved with its
         mirror image for motions symmetric or antisymmetric about the xz plane (module notes).
     method : {"parabolic", "quartic"}
-        Spanwise approximation of the kernel across a box (Rodden 1971, 1998). Nastran's
-        default is parabolic.
+        Spanwise approximation of the kernel across a box: parabolic (Rodden et al. 1971) or
+        quartic (Rodden et al. 1998, better on boxes of large aspect ratio; five kernel
+        evaluations per pair instead of three).
     cache_size : int
         Number of LU factorisations kept, keyed by (Mach, k-bar), so that tables on new mode
         shapes at the same reduced frequencies cost one solve each.

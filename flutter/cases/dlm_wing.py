@@ -37,9 +37,15 @@ Aerodynamics
 half wing, solved with its mirror image (symmetric motion), at Mach numbers in [0, 1).
 Displacement and slope (:math:`-\theta`) at the three-quarter-chord points, forces at the
 quarter-chord points. The tables' reference length is the **semichord** b = c/2 (Nastran's
-REFC/2): k = omega b / V. A(0) is the steady vortex lattice; unlike strips, the DLM has tip
-loss (the lift falls to zero at the tip), so its flutter speed is above strip theory's (see
-the tests: +13 % on the Goland wing).
+REFC/2): k = omega b / V. A(0) is the steady vortex lattice.
+
+DLM against strips (Goland wing, cantilever, 6 modes, Mach 0, p-k): unlike strips the DLM
+has tip loss (the lift falls to zero at the tip, and the whole span loses lift to the trailing
+vortices), so its flutter speed is higher: 155.3 m/s at 11.11 Hz with the default 12 x 20
+boxes against 136.9 m/s at 11.14 Hz with Theodorsen strips (+13 %, same frequency). At three
+times the span (aspect ratio 20) the difference falls to +5 % (tested). With 4 x 8, 6 x 10,
+8 x 12, 10 x 16, 12 x 20, 16 x 30 and 20 x 40 boxes the DLM flutter speed is 149.2, 152.1,
+153.4, 154.6, 155.3, 156.2 and 156.7 m/s: the default is within 1 % of the finest mesh.
 
 Presets
 -------
@@ -387,7 +393,7 @@ def dlm_wing(semi_span=6.096, chord=1.8288, elastic_axis=0.33, mass_axis=0.43, m
 def nastran_like_wing(**overrides):
     """The Goland wing as a Nastran user's table: 10 modes (2 rigid, 6 wing, 2 in-plane), 15 k from 0.001 to 10.
 
-    Free-free half model with half a fuselage of 436.5 kg (twice the half wing) and 600 kg m^2 at
+    Free-free half model with half a fuselage of 435.4 kg (twice the half wing) and 600 kg m^2 at
     10 % chord, in-plane stiffness 3 EI (two in-plane modes among the ten), Mach 0 and 0.5,
     12 x 20 boxes, sea-level density. Keyword arguments override :func:`dlm_wing`'s.
 
