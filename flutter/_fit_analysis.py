@@ -4,10 +4,8 @@ rfa does not import flutter; it defines what it needs (:class:`rfa.FlutterAnalys
 finds this implementation through the entry point ``flutter`` of the group
 ``rfa.flutter_analysis`` (pyproject.toml), or as ``analysis=FitAnalysis()``.
 
-Flutter points are taken from the solvers' damping crossings, except on *neutral* branches:
-a branch whose damping factor stays within ``neutral_damping`` of zero over the valid roots
-(a mode without aerodynamic coupling or damping, whose Re p is rounding noise) changes sign
-at random and has no flutter point.
+Flutter points are the solvers' (:meth:`flutter.FlutterResult.flutter_point`): neutral branches
+(modes without aerodynamic coupling or damping, whose Re p is rounding noise) have none.
 """
 
 from __future__ import annotations
@@ -16,8 +14,6 @@ import logging
 import warnings
 
 import numpy as np
-from scipy.optimize import brentq
-
 import rfa
 
 from ._eigen import state_space_eigen
@@ -41,8 +37,6 @@ class FitAnalysis:
 
     Parameters
     ----------
-    neutral_damping : float
-        Branches with :math:`|a| \\le` this at every valid root are neutral: no flutter point.
     pk_options : dict, optional
         Passed to :func:`flutter.pk` (``tol``, ``max_iter``).
 
@@ -56,12 +50,11 @@ class FitAnalysis:
     [2.184, 0.649]
     """
 
-    def __init__(self, *, neutral_damping=1e-6, pk_options=None):
-        self.neutral_damping = float(neutral_damping)
+    def __init__(self, *, pk_options=None):
         self.pk_options = dict(pk_options or {})
 
     def __repr__(self):
-        return f"FitAnalysis(neutral_damping={self.neutral_damping:g})"
+        return f"FitAnalysis(pk_options={self.pk_options!r})"
 
     def reference(self, system, table, speeds):
         """Roots of p-k on ``table`` (:func:`flutter.pk`).
@@ -87,41 +80,15 @@ class FitAnalysis:
         return rfa.FlutterRoots(res.velocity, res.p, res.converged, res.labels, flutter=self._flutter(res),
                                 spectrum=res.spectrum, notes=_notes(caught))
 
-    def _flutter(self, res):
-        """(V_f, omega_f) of the lowest onset on a non-neutral branch, refined on the solver; None if none."""
-        ok = res.ok & (res.frequency > 0)
-        a = np.where(ok, np.abs(res.damping), 0.0)
-        live = np.max(a, axis=0) > self.neutral_damping
+    @staticmethod
+    def _flutter(res):
+        """(V_f, omega_f) of the lowest onset (neutral branches have none, see :class:`flutter.FlutterResult`)."""
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", RuntimeWarning)
-            onsets = [c for c in res.crossings(refine=False) if c.onset and live[c.branch]]
+            point = res.flutter_point()
         for w in caught:
             log.debug("flutter point: %s", w.message)
-        if not onsets:
-            return None
-        c = onsets[0]
-        V, j = res.velocity, c.branch
-        i = int(np.clip(np.searchsorted(V, c.velocity) - 1, 0, V.size - 2))
-        if res.refine is None or not (ok[i, j] and ok[i + 1, j]):
-            return c.velocity, c.frequency
-        try:
-            cache = {}
-
-            def re_p(v):
-                if v <= V[i]:
-                    return res.p[i, j].real
-                if v >= V[i + 1]:
-                    return res.p[i + 1, j].real
-                cache[v] = p = res.refine(v, j)
-                return p.real
-
-            Vf = brentq(re_p, V[i], V[i + 1], xtol=1e-12 * V[i + 1], rtol=1e-14, maxiter=100)
-            p = cache.get(Vf, None)
-            p = res.refine(Vf, j) if p is None else p
-            return float(Vf), float(abs(p.imag))
-        except (RuntimeError, ValueError) as exc:
-            log.info("flutter point of %s not refined (%s): interpolated", res.labels[j], exc)
-            return c.velocity, c.frequency
+        return point
 
 
 def _notes(caught):

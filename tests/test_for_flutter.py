@@ -91,6 +91,16 @@ def test_nastran_like_dlm_wing_meets_the_flutter_tolerances(study, nastran_like)
     assert "extrapolated" in fit.summary()
 
 
+@pytest.mark.slow
+def test_nastran_like_dlm_wing_mach_0_meets_the_flutter_tolerances(study, nastran_like):
+    """The Mach 0 table needs 4 states (about a minute on a loaded 2-core machine: the NLS), hence slow."""
+    system, table = nastran_like.system, nastran_like.gaf(mach=0.0)
+    Vf, V = _speeds(study, system, table, 25)
+    fit = rfa.fit_for_flutter(table, system, V)
+    assert fit.status == "converged"
+    _assert_acceptance(study, system, table, fit, np.linspace(V[0], V[-1], 31))
+
+
 def test_fit_range_and_weights_follow_the_roots(study, section):
     case, table = section
     V = np.linspace(1.2, 2.6, 15)
