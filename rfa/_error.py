@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._fitdata import FitData
+from ._fitdata import FitData, element_normalisation
 from ._model import as_model
 
 __all__ = ["FitError", "fit_error"]
@@ -19,7 +19,11 @@ class FitError:
     Attributes
     ----------
     J : float
-        :math:`J = (\sum_{ij} e_{ij})^{1/2}` of Appendix A.
+        :math:`J = (\sum_{ij} e_{ij})^{1/2}` of Appendix A, :math:`M_{ij} = \max(1, \max_k |A_{ij}|^2)`.
+    J_modal : float
+        The same sum with the modal normalisation :math:`M_{ij} = \max(P_{ij}^2, 10^{-4} P_{ii} P_{jj})`
+        (:mod:`rfa._fitdata`, the default of the fits): unlike J it does not change with the
+        units of the table or the scaling of its modes.
     e : ndarray, shape (m, m)
         Per-element errors :math:`e_{ij}`.
     relative_error : ndarray, shape (m, m)
@@ -47,17 +51,18 @@ class FitError:
     worst: tuple
     n_states: int
     worst_k: float = float("nan")
+    J_modal: float = float("nan")
 
     def __float__(self):
         return float(self.J)
 
     def __repr__(self):
-        return (f"FitError(J={self.J:.4g}, max_relative_error={self.max_relative_error:.4g}, "
+        return (f"FitError(J={self.J:.4g}, J_modal={self.J_modal:.4g}, max_relative_error={self.max_relative_error:.4g}, "
                 f"worst={self.worst}, n_states={self.n_states})")
 
     def as_dict(self):
         """JSON-able summary (J, max relative error, worst point, states)."""
-        return {"J": float(self.J), "max_relative_error": float(self.max_relative_error),
+        return {"J": float(self.J), "J_modal": float(self.J_modal), "max_relative_error": float(self.max_relative_error),
                 "worst": [int(x) for x in self.worst], "n_states": int(self.n_states)}
 
 
@@ -90,9 +95,11 @@ def fit_error(model, table, *, weights=None, floor=1e-3, backward_table=None):
         e_{ij} = \frac{1}{M_{ij}} \sum_k |w_{ijk}(A_{ij}(ik_k) - \hat A_{ij}(ik_k))|^2,
         \quad M_{ij} = \max(1, \max_k |A_{ij}(ik_k)|^2), \quad J = \Big(\sum_{ij} e_{ij}\Big)^{1/2}.
 
-    J is dominated by the large number of small elements of big tables and does not
-    track the accuracy of a flutter prediction; look at ``relative_error`` of the
-    elements that matter (or weight them).
+    ``J_modal`` replaces M_ij by the modal normalisation of the fits, which is the same
+    in any units and for any scaling of the modes (``J`` of a table in Nastran's units,
+    entries of 1e-3, measures absolute errors). Either is dominated by the large number
+    of small elements of big tables and does not track the accuracy of a flutter
+    prediction; look at ``relative_error`` of the elements that matter (or weight them).
 
     Examples
     --------
@@ -110,11 +117,12 @@ def fit_error(model, table, *, weights=None, floor=1e-3, backward_table=None):
     if not (np.isfinite(floor) and 0 <= floor < 1):
         raise ValueError(f"floor must be in [0, 1), got {floor!r}")
     data = FitData(table, weights=weights, match_steady=False, backward_table=backward_table,
-                   complex_coefficients=True if backward_table is not None else None)
+                   complex_coefficients=True if backward_table is not None else None, normalisation="appendix-a")
     if model.n_modes != data.m:
         raise ValueError(f"model has {model.n_modes} coordinates but the table has {data.m}")
     values = model(data.s)
     e = data.element_errors(values)
+    e_modal = e * data.M / element_normalisation(data.A, "modal")
     diff = np.abs(data.A - values)
     peak = np.max(np.abs(data.A), axis=0)
     ref = np.maximum(peak, max(floor * float(np.max(peak)), np.finfo(float).tiny))
@@ -124,4 +132,5 @@ def fit_error(model, table, *, weights=None, floor=1e-3, backward_table=None):
     worst_k = float(data.k[n])
     n_table = int(np.searchsorted(table.k, abs(worst_k)))  # backward points sit at -k of the same grid
     return FitError(J=float(np.sqrt(np.sum(e))), e=e, relative_error=rel, max_relative_error=float(np.max(rel)),
-                    worst=(n_table, i, j), n_states=int(model.n_states), worst_k=worst_k)
+                    worst=(n_table, i, j), n_states=int(model.n_states), worst_k=worst_k,
+                    J_modal=float(np.sqrt(np.sum(e_modal))))

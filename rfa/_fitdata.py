@@ -1,15 +1,39 @@
 r"""The least-squares data layout shared by every fit (Roger, minimum state NLS and ALS).
 
-All formulations minimise the same cost, the J of Tran et al. (2003), Appendix A:
+All formulations minimise the same kind of cost, the J of Tran et al. (2003), Appendix A:
 
 .. math::
     e_{ij} = \frac{1}{M_{ij}} \sum_{k} \big| w_{ijk}\,[A_{ij}(ik_k) - \hat A_{ij}(ik_k)] \big|^2,
-    \qquad M_{ij} = \max\big(1, \max_k |A_{ij}(ik_k)|^2\big), \qquad J = \Big(\sum_{ij} e_{ij}\Big)^{1/2},
+    \qquad J = \Big(\sum_{ij} e_{ij}\Big)^{1/2},
 
-so that they can be compared on the same numbers. :class:`FitData` holds the table, the
-residual scale :math:`w_{ijk}/\sqrt{M_{ij}}`, the steady matrix when it is matched exactly,
-and the conversion between complex residuals and the real vectors the solvers work on
-(real parts of all frequencies, then imaginary parts).
+so that they can be compared on the same numbers, with one of two element normalisations
+M_ij (:math:`P_{ij} = \max_k |A_{ij}(ik_k)|` the peak of element ij over the table):
+
+``"appendix-a"``, the paper's: :math:`M_{ij} = \max(1, P_{ij}^2)`. It depends on the units
+of the table: elements above 1 are measured relative to their own peak, elements below 1
+in absolute terms, so that a table in other units, or with its modes scaled otherwise, is
+fitted differently (Nastran QHH entries of 1e-3 are never normalised, and the errors of
+the largest elements decide everything).
+
+``"modal"``, the default of :func:`rfa.fit_minimum_state` and :func:`rfa.fit_roger`:
+:math:`M_{ij} = \max(P_{ij}^2,\ \epsilon^2 n_i n_j)`,
+:math:`n_i = P_{ii}`, :math:`\epsilon = 10^{-2}` (:data:`MODAL_FLOOR`). Each element is measured
+relative to its own peak, as Appendix A does on well-scaled tables (on the typical section
+both give the same fit), but couplings smaller than 1 % of the geometric mean of their two
+diagonal peaks are measured against that level: their absolute errors matter no more than
+that to a flutter root, and rounding-level couplings of modes that do not interact (1e-15
+of the diagonal on the strip wing) are not fitted as if they were data. Both terms scale
+like :math:`|A_{ij}|^2`, so M_ij changes with the table exactly as the errors do: the same
+fit in any units and for any scaling of the modes (:math:`A \to \alpha \Lambda A \Lambda`,
+:math:`\Lambda` diagonal). Modes without aerodynamic coupling (row and column below 1e-12
+of the table's largest entry: in-plane modes of a DLM model) take for n_i the geometric
+mean of the others' (their zero data are fitted to that level); a coupled mode with a zero
+diagonal takes :math:`n_i = \max_j P_{ij}^2 / n_j` over the other modes (its largest
+coupling is measured like a diagonal). :func:`rfa.fit_error` reports J with both.
+
+:class:`FitData` holds the table, the residual scale :math:`w_{ijk}/\sqrt{M_{ij}}`, the steady
+matrix when it is matched exactly, and the conversion between complex residuals and the
+real vectors the solvers work on (real parts of all frequencies, then imaginary parts).
 """
 
 from __future__ import annotations
@@ -23,7 +47,71 @@ class TooFewDataError(ValueError):
 
 
 __all__ = ["TooFewDataError", "FitData", "realify", "stack", "unstack_coefficients", "lstsq", "modal_weights",
-           "frequency_weights"]
+           "frequency_weights", "modal_scales", "element_normalisation", "NORMALISATIONS", "MODAL_FLOOR"]
+
+#: Element normalisations of the fit error (see the module notes).
+NORMALISATIONS = ("modal", "appendix-a")
+
+#: epsilon of the modal normalisation: couplings below this fraction of sqrt(n_i n_j) are measured against it.
+MODAL_FLOOR = 1e-2
+
+_UNCOUPLED = 1e-12  # a mode whose row and column stay below this fraction of max |A| has no aerodynamic coupling
+
+
+def modal_scales(A):
+    r"""Diagonal scales n_i of the modal normalisation from tabulated values.
+
+    Parameters
+    ----------
+    A : ndarray, shape (nk, m, m)
+        Tabulated values (every fitted point).
+
+    Returns
+    -------
+    n : ndarray, shape (m,)
+        :math:`n_i = P_{ii}` (peak over k of :math:`|A_{ii}|`); for modes without
+        aerodynamic coupling the geometric mean of the others'; for a coupled mode with a
+        zero diagonal :math:`\max_j \max(P_{ij}, P_{ji})^2 / n_j` over the modes j with
+        :math:`n_j > 0`. All ones for an all-zero table. Equivariant:
+        :math:`A \to \alpha\Lambda A\Lambda` gives :math:`n_i \to |\alpha| \lambda_i^2 n_i`.
+    coupled : ndarray of bool, shape (m,)
+        False for the modes without aerodynamic coupling.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> A = np.zeros((2, 3, 3)); A[:, 0, 0] = 4.0; A[:, 1, 1] = 1.0; A[:, 0, 1] = 0.5
+    >>> n, coupled = modal_scales(A)
+    >>> n.tolist(), coupled.tolist()
+    ([4.0, 1.0, 2.0], [True, True, False])
+    """
+    P = np.max(np.abs(np.asarray(A)), axis=0)
+    m = P.shape[0]
+    top = float(P.max()) if P.size else 0.0
+    if not top > 0:
+        return np.ones(m), np.zeros(m, dtype=bool)
+    peak = np.maximum(P.max(axis=0), P.max(axis=1))
+    coupled = peak > _UNCOUPLED * top
+    n = np.where(coupled, np.diag(P), 0.0)
+    ref = coupled & (n > 0)
+    for i in np.flatnonzero(coupled & ~(n > 0)):
+        c = np.maximum(P[i], P[:, i])[ref]
+        n[i] = float(np.max(c**2 / n[ref])) if c.size else 0.0
+    have = n > 0
+    gm = float(np.exp(np.mean(np.log(n[have])))) if np.any(have) else 1.0
+    return np.where(have, n, gm), coupled
+
+
+def element_normalisation(A, normalisation="modal"):
+    """M_ij (m, m) of the fit error for tabulated values A (nk, m, m) (see the module notes)."""
+    if normalisation not in NORMALISATIONS:
+        raise ValueError(f"normalisation must be one of {', '.join(map(repr, NORMALISATIONS))}, "
+                         f"got {normalisation!r}")
+    P2 = np.max(np.abs(np.asarray(A)) ** 2, axis=0)
+    if normalisation == "appendix-a":
+        return np.maximum(1.0, P2)
+    n, _ = modal_scales(A)
+    return np.maximum(P2, MODAL_FLOOR**2 * np.outer(n, n))
 
 
 def stack(z):
@@ -147,6 +235,9 @@ class FitData:
         fit covers both travelling directions: the points s = -ik (k > 0) are added with
         targets :math:`\overline{A_{-n}(ik)}` and the weights of the same k. Requires
         complex coefficients.
+    normalisation : {"appendix-a", "modal"}
+        The element normalisation M_ij (module notes). The fits of the minimum-state and
+        Roger forms pass "modal", their default.
 
     Attributes
     ----------
@@ -163,14 +254,15 @@ class FitData:
         The matched steady matrix, None when A0 is fitted.
     weights : ndarray, shape (nk, m, m)
     M : ndarray, shape (m, m)
-        :math:`M_{ij}`.
+        :math:`M_{ij}` of ``normalisation``.
     scale : ndarray, shape (nk, m, m)
         :math:`w_{ijk}/\sqrt{M_{ij}}`.
     target : ndarray, shape (nk, m, m), complex
         A(ik) - A0 when A0 is matched, else A(ik).
     """
 
-    def __init__(self, table, weights=None, match_steady=True, complex_coefficients=None, backward_table=None):
+    def __init__(self, table, weights=None, match_steady=True, complex_coefficients=None, backward_table=None,
+                 normalisation="appendix-a"):
         if not isinstance(table, GAFTable):
             raise ValueError(f"table must be an rfa.GAFTable, got {type(table).__name__}")
         self.table = table
@@ -183,7 +275,8 @@ class FitData:
         if backward_table is not None:
             self._add_backward(backward_table)
         self.s = 1j * self.k
-        self.M = np.maximum(1.0, np.max(np.abs(self.A) ** 2, axis=0))
+        self.normalisation = normalisation
+        self.M = element_normalisation(self.A, normalisation)
         self.scale = self.weights / np.sqrt(self.M)[None]
         self.match_steady = bool(match_steady) and table.has_steady
         if self.match_steady:

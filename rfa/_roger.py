@@ -72,7 +72,7 @@ def roger_lstsq(data, lags):
 
 
 def fit_roger(table, lags=None, *, weights=None, match_steady=True, match_k=None, complex_coefficients=None,
-              solver_options=None, backward_table=None, poles=None):
+              solver_options=None, backward_table=None, normalisation="modal", poles=None):
     r"""Fit Roger's form with the given lags by convex least squares (cvxpy, Clarabel).
 
     Parameters
@@ -100,11 +100,16 @@ def fit_roger(table, lags=None, *, weights=None, match_steady=True, match_k=None
         so that the model holds for the waves travelling both ways (the roots with
         Im p < 0 of a complex system); without it those roots rest on the model's
         extrapolation to negative k. Needs complex coefficients.
+    normalisation : {"modal", "appendix-a"}
+        The element normalisation M_ij of the cost (:mod:`rfa._fitdata`): "modal" (the
+        default) does not change with the units of the table or the scaling of its
+        modes; "appendix-a" is the paper's :math:`\max(1, \max_k |A_{ij}|^2)`.
 
     Returns
     -------
     rfa.RogerModel
-        ``fit_info`` holds method, solver status, J, solve time, lags, constraints.
+        ``fit_info`` holds method, solver status, J (Appendix A, as :func:`rfa.fit_error`),
+        J_modal, normalisation, solve time, lags, constraints.
 
     Raises
     ------
@@ -144,7 +149,7 @@ def fit_roger(table, lags=None, *, weights=None, match_steady=True, match_k=None
         raise ValueError("fit_roger needs the lags b_j > 0: fit_roger(table, lags)")
     lags = _check_lags(lags)
     data = FitData(table, weights=weights, match_steady=match_steady, complex_coefficients=complex_coefficients,
-                   backward_table=backward_table)
+                   backward_table=backward_table, normalisation=normalisation)
     m, p = data.m, data.n_poly + lags.size
     n_real = p * (2 if data.complex else 1)
     data.check_unknowns(n_real, 2, f"a Roger fit with {lags.size} lag(s) (per element)")
@@ -193,10 +198,14 @@ def fit_roger(table, lags=None, *, weights=None, match_steady=True, match_k=None
     coef = x[..., :p] + 1j * x[..., p:] if data.complex else x
     values = _basis(data, lags) @ coef.reshape(E, p).T  # (nk, E)
     values = values.reshape(data.nk, m, m) + (data.A0[None] if data.match_steady else 0.0)
-    J = data.cost(values)
+    J = FitData(table, weights=weights, match_steady=False, complex_coefficients=data.complex,
+                backward_table=backward_table).cost(values)  # Appendix A, as fit_error reports it
+    J_modal = FitData(table, weights=weights, match_steady=False, complex_coefficients=data.complex,
+                      backward_table=backward_table, normalisation="modal").cost(values)
     info = {
         "method": "roger", "solver": "clarabel", "status": status, "converged": status == cp.OPTIMAL,
-        "J": J, "time": elapsed, "lags": lags.tolist(), "steady_matched": data.match_steady,
+        "J": J, "J_modal": J_modal, "normalisation": normalisation, "time": elapsed, "lags": lags.tolist(),
+        "steady_matched": data.match_steady,
         "match_k": None if kc is None else kc.tolist(), "complex_coefficients": data.complex,
         "weighted": weights is not None,
     }

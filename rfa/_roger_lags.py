@@ -124,7 +124,8 @@ def fit_roger_optimized(table, n_lags, *, previous=None, pole_bounds=None, weigh
             best = (lags, J, res)
     lags, _, res = best
     model = fit_roger(table, lags, weights=weights, match_steady=match_steady, backward_table=backward_table,
-                      complex_coefficients=complex_coefficients, solver_options=solver_options)
+                      complex_coefficients=complex_coefficients, solver_options=solver_options,
+                      normalisation="appendix-a")  # the normalisation its lags were optimised for
     model.fit_info.update(lag_optimisation={"success": bool(res.success), "message": str(res.message),
                                             "iterations": int(res.nit)},
                           converged=bool(res.success) and bool(model.fit_info["converged"]))

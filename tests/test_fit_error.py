@@ -129,3 +129,34 @@ def test_worst_point_of_a_two_sided_error():
     assert rfa.fit_error(model, fwd, backward_table=back).J < 1e-14
     err = rfa.fit_error(model, fwd, backward_table=wrong)
     assert err.worst == (3, 0, 0) and err.worst_k == pytest.approx(-0.6)
+
+
+def test_modal_J_does_not_change_with_units_or_modal_scaling():
+    rng = np.random.default_rng(3)
+    k = np.linspace(0.0, 2.0, 9)
+    s = 1j * k[:, None, None]
+    A = rng.normal(size=(3, 3)) + s * rng.normal(size=(3, 3)) + s / (s + 0.4) * rng.normal(size=(3, 3))
+    tab = rfa.GAFTable(k, A, 1.0)
+    model = rfa.fit_roger(tab, [0.3])
+    err = rfa.fit_error(model, tab)
+    L = np.diag([1e-3, 2.0, 40.0])
+    scaled = rfa.GAFTable(k, 1e-2 * (L @ A @ L), 1.0)
+    smodel = rfa.RogerModel(1e-2 * L @ model.A0 @ L, 1e-2 * L @ model.A1 @ L, 1e-2 * L @ model.A2 @ L, model.lags,
+                            1e-2 * (L @ model.lag_matrices @ L), 1.0)
+    serr = rfa.fit_error(smodel, scaled)
+    assert serr.J_modal == pytest.approx(err.J_modal, rel=1e-10)
+    assert abs(serr.J / err.J - 1) > 0.1  # Appendix A's J is not scale-free
+    # the modal normalisation by hand: M_ij = max(P_ij^2, 1e-4 P_ii P_jj)
+    P = np.abs(A).max(axis=0)
+    M = np.maximum(P**2, 1e-4 * np.outer(np.diag(P), np.diag(P)))
+    assert err.J_modal == pytest.approx(np.sqrt(np.sum(np.abs(A - model(1j * k)) ** 2 / M)), rel=1e-12)
+
+
+def test_modal_scales_of_uncoupled_and_zero_diagonal_modes():
+    from rfa._fitdata import modal_scales
+
+    P = np.zeros((1, 4, 4))
+    P[0, 0, 0], P[0, 1, 1], P[0, 0, 2], P[0, 2, 0] = 4.0, 9.0, 6.0, 6.0  # mode 2: couplings, no diagonal
+    n, coupled = modal_scales(P)
+    assert coupled.tolist() == [True, True, True, False]
+    np.testing.assert_allclose(n, [4.0, 9.0, 9.0, (4.0 * 9.0 * 9.0) ** (1 / 3)])  # 6^2 / 4; geometric mean
