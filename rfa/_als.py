@@ -11,6 +11,13 @@ E solve one least-squares problem coupling the elements i = 1..m of that column;
 Each half step cannot increase the cost J, which is iterated to convergence. The
 paper draws the poles at random; the method can stall depending on them, which is
 why it is the baseline the NLS of :mod:`rfa._minimum_state` has to beat.
+
+The polynomial coefficients enter each element linearly and alone, so they are
+eliminated once and for all by projecting every element's residual on the complement of
+the weighted polynomial columns (:class:`rfa._ms_cost.MSCost`); steps (iii) and (iv)
+are then m small normal-equation solves of n_p unknowns each, from Gram matrices of the
+lag functions (the same minimisers as the paper's joint solves, about 40 times faster on
+the 12-mode strip wing than the stacked least-squares problems).
 """
 
 from __future__ import annotations
@@ -20,48 +27,28 @@ import logging
 import numpy as np
 
 from ._fitdata import lstsq
+from ._ms_cost import MSCost, PoleLayout
 
-__all__ = ["als_fit"]
+__all__ = ["als_fit", "lag_values", "polish_polynomial"]
 
 log = logging.getLogger(__name__)
 
 
-def _half_step(data, target, scale, F, phi_lag):
-    r"""Column step of Appendix A on (possibly transposed) data.
+def lag_values(data, poles, D, E, s=None):
+    """s D (sI - R)^-1 E at s (default the table's i k) for real poles, shape (n, m, m)."""
+    phi = data.lag_basis(poles, s)
+    return np.einsum("il,nl,lj->nij", D, phi, E)
 
-    Parameters
-    ----------
-    target, scale : ndarray, shape (nk, m, m)
-        Indexed [k, i, j]; the problem is solved for each column j.
-    F : ndarray, shape (m, n_p)
-        The fixed factor indexed by i (D for the column step, E^T for the row step).
-    phi_lag : ndarray, shape (nk, n_p)
-        s / (s - r_l).
 
-    Returns
-    -------
-    poly : ndarray, shape (m, m, n_poly)
-        Polynomial coefficients indexed [i, j, q].
-    G : ndarray, shape (n_p, m)
-        The other factor, indexed [l, j].
-    cost : float
-        Minimised J^2.
-    """
-    nk, m = data.nk, data.m
-    P = data.poly_basis()  # (nk, q)
-    q, n_p = P.shape[1], F.shape[1]
-    # rows (i, k); columns (i', q) block diagonal, then l
-    design = np.zeros((m, nk, m, q), dtype=complex)
-    design[np.arange(m), :, np.arange(m), :] = P[None]
-    design = design.reshape(m * nk, m * q)
-    lag = (F[:, None, :] * phi_lag[None, :, :]).reshape(m * nk, n_p)
-    phi = np.concatenate([design, lag], axis=1)
-    y = np.transpose(target, (2, 1, 0)).reshape(m, m * nk)  # [j, (i, k)]
-    w = np.transpose(scale, (2, 1, 0)).reshape(m, m * nk)
-    x, cost = lstsq(phi[None], y, w, data.complex)
-    poly = x[:, : m * q].reshape(m, m, q).transpose(1, 0, 2)  # [j, i, q] -> [i, j, q]
-    G = x[:, m * q:].T
-    return poly, G, float(np.sum(cost))
+def polish_polynomial(data, poles, D, E):
+    """Optimal polynomial coefficients for a given lag part (real poles); returns (poly (m, m, n_poly), J)."""
+    y = np.moveaxis(data.target - lag_values(data, poles, D, E), 0, -1)
+    coef, cost = lstsq(data.poly_basis()[None, None], y, np.moveaxis(data.scale, 0, -1), data.complex)
+    return coef, float(np.sqrt(np.sum(cost)))
+
+
+def _stacked(X, axis, complex_):
+    return np.concatenate([X.real, X.imag], axis=axis) if complex_ else np.real(X)
 
 
 def als_fit(data, poles, D0, *, max_iter=500, tol=1e-9):
@@ -84,24 +71,26 @@ def als_fit(data, poles, D0, *, max_iter=500, tol=1e-9):
         ``poly`` (m, m, n_poly), ``D`` (m, n_p), ``E`` (n_p, m), ``J``, ``history``
         (J after each sweep), ``iterations``, ``converged``.
     """
-    phi_lag = data.lag_basis(poles)
-    D = np.asarray(D0, dtype=complex if data.complex else float)
-    tT = np.transpose(data.target, (0, 2, 1))
-    sT = np.transpose(data.scale, (0, 2, 1))
+    poles = np.asarray(poles, dtype=float)
+    n = poles.size
+    cost = MSCost(data, PoleLayout(n, 0, data.complex))
+    bases = cost.bases(poles, 0)
+    D = _stacked(np.asarray(D0), 1, data.complex)
     history = []
     converged = False
     J = np.inf
     for it in range(1, max_iter + 1):
-        _, E, _ = _half_step(data, data.target, data.scale, D, phi_lag)
-        poly_T, DT, cost = _half_step(data, tT, sT, E.T, phi_lag)
-        D = DT.T
-        J_new = float(np.sqrt(cost))
+        E = cost.best_E(poles, D, bases)  # (iii)
+        D = cost.best_D(poles, E, bases)  # (iv)
+        J_new = float(np.sqrt(cost.evaluate(poles, D, E, 0, bases)["f"] * cost.f0))
         history.append(J_new)
         log.debug("ALS sweep %d: J = %.6e", it, J_new)
         if np.isfinite(J) and J - J_new <= tol * max(J, np.finfo(float).tiny):
             converged = True
-            J = min(J, J_new)
             break
         J = J_new
-    return {"poly": np.transpose(poly_T, (1, 0, 2)), "D": D, "E": E, "J": J_new, "history": history,
-            "iterations": len(history), "converged": converged}
+    if data.complex:
+        D, E = D[:, :n] + 1j * D[:, n:], E[:n] + 1j * E[n:]
+    poly, J_new = polish_polynomial(data, poles, D, E)
+    return {"poly": poly, "D": D, "E": E, "J": J_new, "history": history, "iterations": len(history),
+            "converged": converged}

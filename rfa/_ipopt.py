@@ -16,7 +16,9 @@ import contextlib
 import signal
 import threading
 
-__all__ = ["interruptible", "solve"]
+import numpy as np
+
+__all__ = ["interruptible", "solve", "callback_nlp"]
 
 
 @contextlib.contextmanager
@@ -85,3 +87,139 @@ def solve(solver, **arguments):
         out = solver(**arguments)
         stats = solver.stats()
     return out, stats
+
+
+# ---------------------------------------------------------------------- NLPs on Python derivatives
+def _callback_classes():
+    import casadi as ca
+
+    class Level(ca.Callback):
+        """f (level 0), its gradient row (level 1) or its Hessian (level 2) from an oracle, via buffers.
+
+        Level l takes the inputs CasADi gives a Jacobian of level l - 1: x, then the nominal
+        outputs of the lower levels; only x is read.
+        """
+
+        def __init__(self, name, oracle, n, level=0):
+            ca.Callback.__init__(self)
+            self.oracle, self.n, self.level = oracle, n, level
+            self.child = None
+            self.construct(name, {})
+
+        def get_n_in(self):
+            return 1 + self.level
+
+        def get_n_out(self):
+            return 2 if self.level == 2 else 1
+
+        def get_sparsity_in(self, i):
+            return [ca.Sparsity.dense(self.n, 1), ca.Sparsity.dense(1, 1), ca.Sparsity.dense(1, self.n)][i]
+
+        def get_sparsity_out(self, i):
+            if self.level == 0:
+                return ca.Sparsity.dense(1, 1)
+            if self.level == 1:
+                return ca.Sparsity.dense(1, self.n)
+            return ca.Sparsity.dense(self.n, self.n) if i == 0 else ca.Sparsity(self.n, 1)
+
+        def has_eval_buffer(self):
+            return True
+
+        def eval_buffer(self, arg, res):
+            x = np.frombuffer(arg[0], dtype=float)
+            out = np.frombuffer(res[0], dtype=float)
+            out[:] = np.ravel(self.oracle(x, self.level))  # the Hessian is symmetric: either order
+            return 0
+
+        def has_jacobian(self):
+            return self.level < 2
+
+        def get_jacobian(self, name, inames, onames, opts):
+            self.child = Level(name, self.oracle, self.n, self.level + 1)
+            return self.child
+
+    class LagrangianHessian(ca.Callback):
+        """IPOPT's Hessian of the Lagrangian, upper triangle, for linear constraints: lam_f times the oracle's."""
+
+        def __init__(self, name, oracle, n, n_g):
+            ca.Callback.__init__(self)
+            self.oracle, self.n, self.n_g = oracle, n, n_g
+            self.lower = np.tril_indices(n)  # row-major lower = column-major upper of a symmetric matrix
+            self.construct(name, {})
+
+        def get_n_in(self):
+            return 4
+
+        def get_n_out(self):
+            return 1
+
+        def get_sparsity_in(self, i):
+            return [ca.Sparsity.dense(self.n, 1), ca.Sparsity.dense(0, 1), ca.Sparsity.dense(1, 1),
+                    ca.Sparsity.dense(self.n_g, 1)][i]
+
+        def get_sparsity_out(self, i):
+            return ca.Sparsity.upper(self.n)
+
+        def has_eval_buffer(self):
+            return True
+
+        def eval_buffer(self, arg, res):
+            x = np.frombuffer(arg[0], dtype=float)
+            lam_f = float(np.frombuffer(arg[2], dtype=float)[0]) if arg[2] is not None else 1.0
+            np.frombuffer(res[0], dtype=float)[:] = lam_f * np.asarray(self.oracle(x, 2))[self.lower]
+            return 0
+
+    return Level, LagrangianHessian
+
+
+def callback_nlp(name, n, oracle, A=None, options=None):
+    r"""An IPOPT solver of :math:`\min f(x)` s.t. linear constraints :math:`A x \in [lbg, ubg]`, bounds on x.
+
+    f, its gradient and its exact Hessian come from Python (``oracle``) through CasADi
+    callbacks that read and write CasADi's buffers directly (converting a dense 200 x 200
+    Hessian to a CasADi matrix element by element costs more than computing it), and the
+    Hessian of the Lagrangian is given to IPOPT directly (letting CasADi derive it from the
+    callbacks took 1.4 s per solver with 208 unknowns).
+
+    Parameters
+    ----------
+    name : str
+    n : int
+        Number of unknowns.
+    oracle : callable
+        ``oracle(x, order)`` with x (n,): order 0 the cost (float), 1 the gradient (n,),
+        2 the Hessian (n, n). IPOPT asks for the three at the same x in turn: cache.
+    A : ndarray, shape (n_g, n), optional
+        Linear constraint matrix (the constraints add nothing to the Hessian).
+    options : dict, optional
+        Options of ``casadi.nlpsol`` (``ipopt.*`` keys included).
+
+    Returns
+    -------
+    solver
+        Callable like an ``nlpsol`` (call it through :func:`solve`); it keeps the callbacks alive.
+    """
+    import casadi as ca
+
+    Level, LagrangianHessian = _callback_classes()
+    f = Level(f"{name}_f", oracle, n)
+    A = np.zeros((0, n)) if A is None else np.asarray(A, dtype=float).reshape(-1, n)
+    hess = LagrangianHessian(f"{name}_hess", oracle, n, A.shape[0])
+    x = ca.MX.sym("x", n)
+    g = ca.mtimes(ca.sparsify(ca.DM(A)), x) if A.shape[0] else ca.MX.zeros(0, 1)
+    solver = ca.nlpsol(name, "ipopt", {"x": x, "f": f(x), "g": g},
+                       {"print_time": False, "hess_lag": hess, **(options or {})})
+    return _Solver(solver, (f, hess))
+
+
+class _Solver:
+    """An nlpsol and the callbacks it calls (CasADi holds them by reference only)."""
+
+    def __init__(self, solver, callback):
+        self.solver, self.callback = solver, callback
+
+    def __call__(self, **arguments):
+        return self.solver(**arguments)
+
+    def stats(self):
+        return self.solver.stats()

@@ -1,42 +1,49 @@
 r"""Karpel's minimum-state approximation fitted as one nonlinear least-squares problem (CasADi, IPOPT).
 
-.. math:: \hat A(s) = A_0 + sA_1 + s^2A_2 + s\,D\,(sI - R)^{-1}E, \qquad R = \operatorname{diag}(r_1..r_{n_p}),\ r_j < 0
+.. math:: \hat A(s) = A_0 + sA_1 + s^2A_2 + s\,D\,(sI - R)^{-1}E
 
-The unknowns are A1, A2 (A0 too unless the steady matrix is matched), D (m x n_p), E
-(n_p x m) and the poles r. The cost is the J^2 of Appendix A (see :mod:`rfa._fitdata`).
-The structure is exploited as follows.
+with R block diagonal: real poles :math:`r_l < 0` (1 x 1 blocks) and, with
+``complex_pairs``, complex-conjugate pairs :math:`\sigma \pm i\omega`, :math:`\sigma < 0`
+(2 x 2 blocks :math:`[[\sigma, \omega], [-\omega, \sigma]]`). The cost is the J^2 of
+Appendix A with the modal normalisation by default (:mod:`rfa._fitdata`). How the
+structure is used:
 
-* Variable projection of the polynomial part: for given (r, D, E) the optimal A0, A1, A2
-  of each element are a weighted linear least-squares solution, so the residual of
-  element e is :math:`(I - Q_e Q_e^T)\,\sigma_e \odot (y_e - L_e(r, D, E))` with
-  :math:`Q_e` an orthonormal basis of the weighted polynomial columns (a constant matrix,
-  shared by all elements with the same weight profile over k). IPOPT therefore works on
-  the n_p (2m + 1) unknowns (r, D, E) only, with exact first and second derivatives
-  from CasADi's automatic differentiation.
-* Stable poles by bounds :math:`r_j \in [r_{lo}, r_{hi}]`, :math:`r_{hi} < 0`,
-  default :math:`[-10\,k_{max}, -\min(k_1, k_{max}/100)/2]` (k_1 the smallest positive
-  k), scaled by :math:`k_{max}`; the poles are ordered and kept apart by the ratio
-  :math:`|r_l|/|r_{l+1}| \ge 1 + \delta` (linear constraints): coalescing poles, the
-  stall of naive fits on large tables, make the problem singular.
-* Good starts: a Roger fit with log-spaced lags whose lag matrices are truncated by SVD
-  (the n_p largest singular values over all lags become states:
-  :math:`A_{2+l} \approx \sum_t \sigma_t u_t v_t^T \Rightarrow D_{:,\cdot} = \sqrt{\sigma_t} u_t,
-  E_{\cdot,:} = \sqrt{\sigma_t} v_t^T`, best of 1-4 lags); continuation from a model with
-  n_p - 1 poles; random poles as in the paper followed by a few ALS sweeps (Appendix A)
-  for D and E.
-* The CasADi/IPOPT solver is built once per problem shape (table size, number of
-  poles, weight grouping, options) and cached; tables and starts enter as parameters.
-  Big tables evaluate the projected cost through n_b x n_b Gram matrices instead of the
-  2 nk m^2 stacked residuals (``objective``), which makes the exact Hessians several
-  times cheaper.
+* Variable projection. The polynomial part A0, A1, A2 of each element and the factor E
+  enter linearly: for given poles and D both are eliminated exactly
+  (:class:`rfa._ms_cost.MSCost`), and IPOPT works on the poles and D only,
+  n_theta + m n_p unknowns instead of n_theta + 2 m n_p, every iterate having the best E.
+* Exact derivatives from the structure. The gradient and the Hessian of the reduced cost
+  come from Gram matrices of the lag functions and of their pole derivatives (written out
+  in :mod:`rfa._ms_cost`: 50 times cheaper than differentiating the cost graph twice) and
+  reach IPOPT through CasADi callbacks (:func:`rfa._ipopt.callback_nlp`). IPOPT gets the
+  Gauss-Newton part of the Hessian (positive semi-definite) by default: the exact
+  Hessian's negative curvature far from a minimum makes IPOPT regularise it heavily and
+  crawl. Gauss-Newton converges linearly where a residual is left, so a point is also
+  accepted once the cost no longer changes (to 1e-9 over three iterations).
+* Stable poles by bounds: :math:`r_l, \sigma_k \in [r_{lo}, r_{hi}]`, :math:`r_{hi} < 0`,
+  default :math:`[-10\,k_{max}, -\min(k_1, k_{max}/100)/2]` (k_1 the smallest positive k),
+  :math:`\omega_k \in [10^{-3} |r_{hi}|, |r_{lo}|]`, scaled by :math:`k_{max}`; the real
+  poles are ordered and kept apart by the ratio :math:`|r_l|/|r_{l+1}| \ge 1 + \delta`
+  (linear constraints): coalescing poles make the problem singular.
+* Starts, in this order: continuation from a model with n_p - 1 poles (``initial``), the
+  user's ``initial_poles``, log-spaced poles over the tabulated k range, a Roger fit whose
+  lag matrices are truncated by SVD (real poles only), poles relocated by a
+  Sanathanan-Koerner iteration with common poles (with complex pairs only), then random
+  poles as in the paper; D, E of each start by a few alternating least-squares sweeps
+  (Appendix A). The starts stop once two of them reach the same J (to 1e-5): the minimum
+  has then been found twice (the typical section's five starts all reach the same J).
+* The table is fitted in modal units (each mode scaled by the square root of its diagonal
+  peak, :func:`rfa._fitdata.modal_scales`) and the model scaled back: with the modal
+  normalisation the fit, IPOPT's iterates included, is then the same in any units and for
+  any scaling of the modes.
 
 For complex-mode tables (A(0) complex, phase numbers 0 < n < N/2) A0, A1, A2, D and E
-are complex while the poles stay real and negative.
+are complex while R stays real.
 """
 
 from __future__ import annotations
 
-import functools
+import inspect
 import logging
 import operator
 import time
@@ -45,16 +52,22 @@ import warnings
 import numpy as np
 
 from . import _ipopt as ipopt
-from ._als import als_fit
-from ._fitdata import FitData, check_pole_bounds, lstsq, realify
-from ._model import MinimumStateModel
+from ._als import als_fit, lag_values, polish_polynomial  # noqa: F401  (lag_values, polish_polynomial: former home)
+from ._fitdata import FitData, check_pole_bounds, lstsq, modal_scales
+from ._model import MinimumStateModel, state_resolvent
+from ._ms_cost import MSCost, PoleLayout
 from ._roger import roger_lstsq
+from ._table import GAFTable
 
 __all__ = ["fit_minimum_state"]
 
 log = logging.getLogger(__name__)
 
 _SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+_AGREE = 1e-5  # two starts agree when their J differ by less than this, relative
+_NLS_ONLY = ("initial", "complex_pairs", "pole_separation", "max_iter", "tol", "start_sweeps", "ipopt_options",
+             "hessian")
+_ALS_ONLY = ("als_iterations",)
 
 
 # --------------------------------------------------------------------- helpers
@@ -68,10 +81,10 @@ def _check_int(name, value, minimum):
 
 def _useful_range(data, bounds):
     """(b_lo, b_hi): magnitudes of poles covering the tabulated k range, inside the bounds."""
-    kpos = data.k[data.k > 0]
+    kpos = np.abs(data.k[data.k != 0])
     lo, hi = -bounds[1], -bounds[0]
-    b_lo = min(max(lo, 0.5 * kpos[0]), hi)
-    b_hi = max(min(hi, 1.5 * kpos[-1]), b_lo)
+    b_lo = min(max(lo, 0.5 * kpos.min()), hi)
+    b_hi = max(min(hi, 1.5 * kpos.max()), b_lo)
     return b_lo, b_hi
 
 
@@ -90,17 +103,220 @@ def _balance(D, E):
     return D * f[None], E / f[:, None]
 
 
-def lag_values(data, poles, D, E, s=None):
-    """s D (sI - R)^-1 E at s (default the table's i k), shape (n, m, m)."""
-    phi = data.lag_basis(poles, s)
-    return np.einsum("il,nl,lj->nij", D, phi, E)
+# ------------------------------------------------------------------ the NLS
+_HESSIANS = ("gauss-newton", "exact")
 
 
-def polish_polynomial(data, poles, D, E):
-    """Optimal polynomial coefficients for a given lag part; returns (poly (m, m, n_poly), J)."""
-    y = np.moveaxis(data.target - lag_values(data, poles, D, E), 0, -1)
-    coef, cost = lstsq(data.poly_basis()[None, None], y, np.moveaxis(data.scale, 0, -1), data.complex)
-    return coef, float(np.sqrt(np.sum(cost)))
+class _NLSProblem:
+    r"""IPOPT on (poles, D) with E and the polynomial part eliminated (:class:`rfa._ms_cost.MSCost`).
+
+    The unknowns are x = [theta / k_ref, vec D (row-major)]; real poles are bounded and kept
+    ordered and apart by linear constraints, pairs have sigma bounded like the real poles,
+    omega in [1e-3 |r_hi|, |r_lo|] and :math:`\omega \ge (\delta / 2) |\sigma|` (the two poles of a
+    pair apart like real poles). A :meth:`MSCost.gauge` penalty fixes the scale of the
+    columns of D, which the reduced cost leaves free.
+    """
+
+    def __init__(self, data, layout, bounds, max_iter, tol, ipopt_options=None, separation=0.0, gauge=1e-2,
+                 hessian="gauss-newton"):
+        self.data, self.layout, self.bounds, self.separation = data, layout, bounds, float(separation)
+        self.hessian = hessian
+        self.cost = MSCost(data, layout)
+        self.gauge_weight = float(gauge)
+        self.kref = float(np.max(np.abs(data.k)))
+        nth, m, npp = layout.n_theta, data.m, layout.n_p
+        self.nx = nx = nth + m * npp
+        nr = layout.n_real
+        A = np.zeros((max(nr - 1, 0) + layout.n_pairs, nx))
+        for l in range(nr - 1):  # (1 + delta) r_{l+1} - r_l >= 0: ascending, |r_l| >= (1 + delta) |r_{l+1}|
+            A[l, l], A[l, l + 1] = -1.0, 1.0 + self.separation
+        for k in range(layout.n_pairs):  # omega + (delta / 2) sigma >= 0: the two poles of a pair kept apart too
+            j = nr + 2 * k
+            A[max(nr - 1, 0) + k, j], A[max(nr - 1, 0) + k, j + 1] = 0.5 * self.separation, 1.0
+        self.lbx, self.ubx = np.full(nx, -np.inf), np.full(nx, np.inf)
+        lo, hi = bounds[0] / self.kref, bounds[1] / self.kref
+        self.lbx[:nr], self.ubx[:nr] = lo, hi
+        for k in range(layout.n_pairs):
+            j = nr + 2 * k
+            self.lbx[j], self.ubx[j] = lo, hi
+            self.lbx[j + 1], self.ubx[j + 1] = 1e-3 * abs(hi), abs(lo)
+        # Gauss-Newton converges linearly on fits that keep a residual: the cost stops changing
+        # long before the gradient reaches tol, so a point is also accepted once the cost changes
+        # by less than 1e-9 (relative) over 3 iterations with the NLP error below 1e-5
+        opts = {"print_level": 0, "sb": "yes", "max_iter": int(max_iter), "tol": float(tol),
+                "mu_strategy": "adaptive", "acceptable_iter": 3, "acceptable_tol": 1e-5,
+                "acceptable_obj_change_tol": 1e-9}
+        opts.update(ipopt_options or {})
+        t0 = time.perf_counter()
+        self.solver = ipopt.callback_nlp("minimum_state", nx, self._oracle, A,
+                                         {f"ipopt.{key}": value for key, value in opts.items()})
+        self.build_time = time.perf_counter() - t0
+        self._cache = (None, -1, None)
+
+    def split(self, x):
+        """x -> (theta, D (m, n_p))."""
+        nth, m = self.layout.n_theta, self.data.m
+        return self.kref * x[:nth], x[nth:].reshape(m, self.layout.n_p)
+
+    def _oracle(self, x, order):
+        key, have, val = self._cache
+        if key != x.tobytes() or have < min(order, 1) * 2:
+            theta, D = self.split(x)
+            f, g, H, _ = self.cost.reduced(theta, D, 2 if order else 0, gauge_weight=self.gauge_weight,
+                                           exact=self.hessian == "exact")
+            nth = self.layout.n_theta
+            if g is not None:
+                g[:nth] *= self.kref
+                H[:nth] *= self.kref
+                H[:, :nth] *= self.kref
+            val = (f, g, H)
+            self._cache = (x.tobytes(), 2 if order else 0, val)
+        return val[order]
+
+    def feasible(self, theta, D):
+        """Real poles sorted and spread to the separation ratio inside the bounds (states reordered), pairs clipped."""
+        lay = self.layout
+        nr = lay.n_real
+        theta = np.array(theta, dtype=float)
+        D = np.array(D, dtype=float)
+        order = np.argsort(theta[:nr])
+        r = np.clip(theta[:nr][order], *self.bounds)
+        ratio = 1.0 + self.separation
+        for l in range(r.size - 2, -1, -1):  # from the slowest pole outwards: |r_l| >= ratio |r_{l+1}|
+            r[l] = min(r[l], ratio * r[l + 1])
+        if r.size and r[0] < self.bounds[0]:  # too many poles for the interval: pack them from the lower bound
+            r = np.minimum(self.bounds[0] / ratio ** np.arange(r.size), self.bounds[1])
+        theta[:nr] = r
+        theta[nr + 1::2] = np.maximum(theta[nr + 1::2], 0.5 * self.separation * np.abs(theta[nr::2]))
+        perm = np.r_[order, np.arange(nr, lay.n_states)]
+        if lay.complex:
+            perm = np.r_[perm, perm + lay.n_states]
+        x = np.clip(np.concatenate([theta / self.kref, D[:, perm].ravel()]), self.lbx, self.ubx)
+        return self.split(x)
+
+    def solve(self, theta, D):
+        """One IPOPT run from (theta, D); returns (theta, D, E, stats) with the poles inside the bounds."""
+        theta, D = self.feasible(theta, D)
+        x0 = np.concatenate([theta / self.kref, _normalise_columns(D, self.layout).ravel()])
+        t0 = time.perf_counter()
+        out, stats = ipopt.solve(self.solver, x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=0.0, ubg=np.inf)
+        # the bounds hold to IPOPT's bound_relax_factor: clip onto the stable intervals
+        x = np.clip(np.asarray(out["x"], dtype=float).ravel(), self.lbx, self.ubx)
+        theta, D = self.split(x)
+        E = self.cost.best_E(theta, D)
+        f = self.cost.evaluate(theta, D, E, 0)["f"]
+        return theta, D, E, {"status": stats.get("return_status", "unknown"),
+                             "success": bool(stats.get("success", False)),
+                             "iterations": int(stats.get("iter_count", -1)),
+                             "J": float(np.sqrt(f * self.cost.f0)),
+                             "time": time.perf_counter() - t0}
+
+
+def _normalise_columns(D, layout):
+    """Columns of D (and pairs of columns) scaled to unit norm where they are not zero (E follows)."""
+    D = np.array(D, dtype=float)
+    n = layout.n_states
+    groups = [[l, l + n] if layout.complex else [l] for l in range(layout.n_real)]
+    groups += [[layout.n_real + 2 * k, layout.n_real + 2 * k + 1] for k in range(layout.n_pairs)]
+    for cols in groups:
+        if layout.complex and len(cols) == 2 and layout.n_pairs and cols[0] >= layout.n_real:
+            cols = cols + [c + n for c in cols]
+        nrm = np.linalg.norm(D[:, cols])
+        if nrm > 0:
+            D[:, cols] /= nrm
+    return D
+
+
+# ------------------------------------------------------------------ starts
+def _stack(X, axis, complex_):
+    """Complex factor -> real stacked [Re, Im] along ``axis`` (complex coefficients), or its real part."""
+    X = np.asarray(X)
+    return np.concatenate([X.real, X.imag], axis=axis) if complex_ else np.real(X).astype(float)
+
+
+def _pairs_theta(magnitudes, zeta):
+    """Pair parameters (sigma, omega) for poles of the given magnitudes and damping ratios."""
+    b, z = np.asarray(magnitudes, dtype=float), np.broadcast_to(zeta, np.shape(magnitudes))
+    return np.stack([-z * b, b * np.sqrt(1.0 - z**2)], axis=-1).ravel()
+
+
+def _log_spaced_start(data, layout, bounds):
+    b_lo, b_hi = _useful_range(data, bounds)
+    real = log_spaced_poles(data, layout.n_real, bounds) if layout.n_real else np.zeros(0)
+    mags = np.geomspace(b_lo, b_hi, layout.n_pairs + 2)[1:-1] if layout.n_pairs > 1 else [np.sqrt(b_lo * b_hi)]
+    return np.concatenate([real, _pairs_theta(mags[:layout.n_pairs], 0.3)])
+
+
+def _random_theta(data, layout, bounds, rng):
+    b_lo, b_hi = _useful_range(data, bounds)
+    real = np.sort(-np.exp(rng.uniform(np.log(b_lo), np.log(b_hi), layout.n_real)))
+    mags = np.exp(rng.uniform(np.log(b_lo), np.log(b_hi), layout.n_pairs))
+    return np.concatenate([real, _pairs_theta(mags, rng.uniform(0.05, 0.7, layout.n_pairs))])
+
+
+def _relocated_theta(data, layout, bounds, iterations=10):
+    r"""Poles by Sanathanan-Koerner relocation with common poles (vector fitting), for layouts with pairs.
+
+    Each iteration fits :math:`\sigma(s) A(s) \approx N(s)` linearly, with the common
+    denominator :math:`\sigma = 1 + \sum_t d_t \phi_t(s)` and per-element numerators on the
+    same lag functions :math:`\phi_t` and the polynomial columns; the new poles are the
+    zeros of :math:`\sigma`, :math:`\operatorname{eig}(R - v u^T R / (1 + u^T v))`
+    (:math:`\sigma = 1 + s u^T (sI - R)^{-1} v`, v = d, u picks the first state of each
+    block), unstable ones reflected. The ``layout.n_pairs`` most oscillatory pairs are kept
+    as pairs, the rest become real poles. Real-coefficient tables only (None otherwise).
+    """
+    if data.complex:
+        return None
+    n = layout.n_states
+    theta, lay = np.concatenate([log_spaced_poles(data, n, bounds)]), PoleLayout(n)
+    Y = data.target.reshape(data.nk, -1)
+    cost = MSCost(data, PoleLayout(n))
+    for _ in range(iterations):
+        phi = lay.basis(data.s, theta)[0]  # (nk, n) complex
+        P = np.concatenate([data.poly_basis(), phi], axis=1)
+        rows, rhs = [], []
+        for idx, _, w in cost.groups:
+            Z, _ = np.linalg.qr(w[:, None] * np.concatenate([P.real, P.imag], axis=0))
+            for e in idx:
+                G = -(Y[:, e][:, None] * phi)
+                Gr = w[:, None] * np.concatenate([G.real, G.imag], axis=0)
+                yr = w * np.concatenate([Y[:, e].real, Y[:, e].imag])
+                c = np.sqrt(cost.c2[e])
+                rows.append(c * (Gr - Z @ (Z.T @ Gr)))
+                rhs.append(c * (yr - Z @ (Z.T @ yr)))
+        d, *_ = np.linalg.lstsq(np.concatenate(rows), np.concatenate(rhs), rcond=None)
+        R = lay.state_matrix(theta)
+        u = np.zeros(n)
+        u[:lay.n_real] = 1.0
+        u[lay.n_real::2] = 1.0
+        c0 = 1.0 + u @ d
+        if not np.isfinite(c0) or abs(c0) < 1e-12:
+            break
+        lam = np.linalg.eigvals(R - np.outer(d / c0, u @ R))
+        lam = np.where(lam.real > 0, -np.conj(lam), lam)  # reflect unstable zeros
+        lam = lam.real.clip(*bounds) + 1j * lam.imag
+        cplx = np.abs(lam.imag) > 1e-6 * np.abs(lam)
+        pairs = lam[cplx & (lam.imag > 0)]
+        real = np.sort(lam[~cplx].real)
+        lay = PoleLayout(real.size, pairs.size)
+        theta = lay.theta_from(real, pairs)
+        if lay.n_states != n:  # an unpaired complex zero: stop relocating
+            break
+    # the requested numbers of real poles and pairs
+    real, pairs = list(theta[:lay.n_real]), list(theta[lay.n_real:].reshape(-1, 2))
+    pairs.sort(key=lambda p: -p[1] / np.hypot(*p))  # most oscillatory first
+    while len(pairs) > layout.n_pairs:
+        sig, om = pairs.pop()
+        b = np.hypot(sig, om)
+        real += [-b * 1.15, -b / 1.15]
+    while len(pairs) < layout.n_pairs and real:
+        real.sort(key=lambda r: -abs(r))
+        b = -real.pop() if len(real) == 1 else -0.5 * (real.pop() + real.pop())
+        pairs.append(_pairs_theta([b], 0.3))
+    real = np.sort(np.clip(real, *bounds))[:layout.n_real]
+    if real.size < layout.n_real:
+        real = np.sort(np.concatenate([real, log_spaced_poles(data, layout.n_real - real.size, bounds)]))
+    return np.concatenate([real, np.ravel(pairs[:layout.n_pairs])]) if layout.n_pairs else real
 
 
 def _scale_factors(data):
@@ -157,321 +373,197 @@ def _best_roger_svd_start(data, n, bounds):
     return best[1]
 
 
-def _weight_groups(data, complex_coefficients):
-    """Group the elements by weight profile over k; orthonormal weighted polynomial bases.
-
-    Returns a list of (element indices, Q) with Q of shape (2 nk, rank). Elements with
-    zero weight everywhere are dropped (they do not enter J).
-    """
-    S = data.scale.reshape(data.nk, -1)  # (nk, m^2)
-    peak = S.max(axis=0)
-    live = np.flatnonzero(peak > 0)
-    prof = np.round(S[:, live] / peak[live], 12)
-    uniq, inverse = np.unique(prof.T, axis=0, return_inverse=True)
-    B = realify(data.poly_basis(), complex_coefficients)
-    groups = []
-    for g, w in enumerate(uniq):
-        U, sv, _ = np.linalg.svd(np.concatenate([w, w])[:, None] * B, full_matrices=False)
-        Q = U[:, sv > 1e-13 * sv.max()] if sv.size and sv.max() > 0 else U[:, :0]
-        groups.append((live[np.asarray(inverse).ravel() == g], Q))
-    return groups
-
-
-def _stacked_lag_basis(ca, k, kref, rho, nk, n_p):
-    """[Re; Im] of s/(s - r) at s = ik, (2 nk, n_p), with r = kref * rho."""
-    r = kref * rho
-    K2 = ca.repmat(k**2, 1, n_p)
-    Rr = ca.repmat(r.T, nk, 1)
-    den = K2 + Rr**2
-    return K2 / den, -(ca.repmat(k, 1, n_p) * Rr) / den
-
-
-def _separation(ca, rho, P, n_p):
-    """Linear constraints g_l = (1 + delta) rho_{l+1} - rho_l >= 0: poles ascending, |r_l| / |r_{l+1}| >= 1 + delta.
-
-    delta is the last entry of the parameter vector.
-    """
-    if n_p < 2:
-        return ca.MX.zeros(0, 1)
-    delta = P[-1]
-    return (1 + delta) * rho[1:] - rho[:-1]
-
-
-def _unpack_params(P, sizes):
-    parts, pos = [], 0
-    for n in sizes:
-        parts.append(P[pos:pos + n])
-        pos += n
-    return parts
-
-
-def _use_gram(data, objective):
-    if objective not in ("auto", "residual", "gram"):
-        raise ValueError(f"objective must be 'auto', 'residual' or 'gram', got {objective!r}")
-    if objective == "auto":
-        return 2 * data.nk * data.m**2 > 3000
-    return objective == "gram"
-
-
-@functools.lru_cache(maxsize=32)
-def _build_solver(nk, m, n_p, complex_coefficients, gram, groups, qdims, options):
-    r"""IPOPT on (r, D, E) with the polynomial part projected out.
-
-    With :math:`\tilde\Phi(r)` the real-stacked lag basis, :math:`k_e` the lag coefficients
-    :math:`D_{il}E_{lj}` of element e = (i, j) and :math:`P_g = I - Q_gQ_g^T`, the residual
-    form is :math:`f = \sum_e \|P_g\, c_e w_g \odot (y_e - \tilde\Phi k_e)\|^2 / f_0`. The Gram
-    form evaluates the same function through small matrices: with
-    :math:`B_g = P_g \operatorname{diag}(w_g) \tilde\Phi` and :math:`\tilde y_e = P_g (w_g \odot y_e)`,
-    :math:`f f_0 = h - 2 \sum_e c_e^2 \tilde y_e^T B_g k_e + \sum_e c_e^2 k_e^T B_g^T B_g k_e`,
-    :math:`h = \sum_e c_e^2 \|\tilde y_e\|^2`; it is cheaper to differentiate twice on big
-    tables but resolves f only down to about 1e-13 of its value without lags.
-    All data enter through the parameter vector.
-    """
-    import casadi as ca
-
-    ne = m * m
-    X = ca.MX.sym("x", n_p * (1 + 2 * m * (2 if complex_coefficients else 1)))
-    if gram:
-        sizes = [nk, 1] + sum(([2 * nk * q, 2 * nk, 2 * nk * len(g), len(g)] for g, q in zip(groups, qdims)), [])
-        sizes += [1, 1, 1]
-    else:
-        sizes = [nk, 1, 2 * nk * ne, 2 * nk * ne] + [2 * nk * q for q in qdims] + [1, 1]
-    P = ca.MX.sym("p", sum(sizes))
-    parts = _unpack_params(P, sizes)
-    k, kref, f0 = parts[0], parts[1], parts[-2]
-    blocks = [(n_p, 1), (m, n_p), (n_p, m)] + ([(m, n_p), (n_p, m)] if complex_coefficients else [])
-    offsets = np.cumsum([0] + [r * c for r, c in blocks])
-    rho, D, E, *im = [ca.reshape(X[o:o + r * c], r, c) for o, (r, c) in zip(offsets, blocks)]
-    phr, phi = _stacked_lag_basis(ca, k, kref, rho, nk, n_p)
-    one = ca.DM.ones(1, m)
-
-    def khatri_rao(Dm, Em):  # row l: vec(D[:, l] E[l, :]), index i*m + j
-        return ca.kron(Dm.T, one) * ca.repmat(Em, 1, m)
-
-    if complex_coefficients:
-        Di, Ei = im
-        KR = ca.vertcat(khatri_rao(D, E) - khatri_rao(Di, Ei), khatri_rao(D, Ei) + khatri_rao(Di, E))
-        Phi = ca.vertcat(ca.horzcat(phr, -phi), ca.horzcat(phi, phr))
-    else:
-        KR = khatri_rao(D, E)
-        Phi = ca.vertcat(phr, phi)
-    f = 0
-    if gram:
-        nb = Phi.shape[1]
-        for g, (idx, q) in enumerate(zip(groups, qdims)):
-            Qp, w, Yc, c2 = parts[2 + 4 * g: 6 + 4 * g]
-            Q, Yc = ca.reshape(Qp, 2 * nk, q), ca.reshape(Yc, 2 * nk, len(idx))  # Yc columns: c_e^2 y~_e
-            WPhi = ca.repmat(w, 1, nb) * Phi
-            B = WPhi - ca.mtimes(Q, ca.mtimes(Q.T, WPhi))
-            KRt = KR[:, list(idx)].T  # (n_e, nb)
-            f = f + ca.dot(ca.repmat(c2, 1, nb) * KRt, ca.mtimes(KRt, ca.mtimes(B.T, B))) \
-                - 2 * ca.dot(ca.mtimes(Yc.T, B), KRt)
-        f = f + parts[-3]
-    else:
-        Y, S = ca.reshape(parts[2], 2 * nk, ne), ca.reshape(parts[3], 2 * nk, ne)
-        Rw = S * (Y - ca.mtimes(Phi, KR))
-        for g, (idx, q) in enumerate(zip(groups, qdims)):
-            Q = ca.reshape(parts[4 + g], 2 * nk, q)
-            Rg = Rw[:, list(idx)]
-            f = f + ca.sumsqr(Rg - ca.mtimes(Q, ca.mtimes(Q.T, Rg)))
-    return ca.nlpsol("minimum_state", "ipopt", {"x": X, "p": P, "f": f / f0, "g": _separation(ca, rho, P, n_p)},
-                     {"print_time": False, **dict(options)})
-
-
-class _NLSProblem:
-    """One table, pole count and bounds: parameters and bounds of the cached solver."""
-
-    def __init__(self, data, n_p, bounds, max_iter, tol, ipopt_options=None, separation=0.0, objective="auto"):
-        self.data, self.n_p, self.bounds, self.separation = data, n_p, bounds, float(separation)
-        self.gram = _use_gram(data, objective)
-        groups = _weight_groups(data, data.complex)
-        opts = {"print_level": 0, "sb": "yes", "max_iter": int(max_iter), "tol": float(tol), "mu_strategy": "adaptive"}
-        opts.update(ipopt_options or {})
-        options = tuple(sorted((f"ipopt.{key}", value) for key, value in opts.items()))
-        key = (tuple(tuple(int(i) for i in g) for g, _ in groups), tuple(Q.shape[1] for _, Q in groups), options)
-        t0 = time.perf_counter()
-        self.solver = _build_solver(data.nk, data.m, n_p, data.complex, self.gram, *key)
-        self.build_time = time.perf_counter() - t0
-        m, ne = data.m, data.m**2
-        Y = np.concatenate([data.target.real, data.target.imag], axis=0).reshape(2 * data.nk, ne)
-        S = np.concatenate([data.scale, data.scale], axis=0).reshape(2 * data.nk, ne)
-        self.kref = float(data.k[-1])
-        params = [data.k, [self.kref]]
-        f0 = 0.0
-        for idx, Q in groups:
-            c = S[:, idx].max(axis=0)  # element factors c_e; profile w = S_e / c_e
-            w = S[:, idx[0]] / c[0]
-            Yt = w[:, None] * Y[:, idx]
-            Yt = Yt - Q @ (Q.T @ Yt)
-            f0 += float(np.sum(c**2 * np.sum(Yt**2, axis=0)))
-            if self.gram:
-                params += [Q.ravel(order="F"), w, (Yt * c**2).ravel(order="F"), c**2]
-        self.f0 = max(f0, 1e-300)
-        if self.gram:
-            params += [[f0]]
-        else:
-            params += [Y.ravel(order="F"), S.ravel(order="F")] + [Q.ravel(order="F") for _, Q in groups]
-        params += [[self.f0], [self.separation]]
-        self.p = np.concatenate([np.asarray(x, dtype=float).ravel() for x in params])
-
-    def feasible(self, poles, D, E):
-        """Sort the states by pole and spread the poles to the separation ratio, inside the bounds."""
-        order = np.argsort(poles)
-        r = np.clip(np.asarray(poles, dtype=float)[order], *self.bounds)
-        ratio = 1.0 + self.separation
-        for l in range(r.size - 2, -1, -1):  # from the slowest pole outwards: |r_l| >= ratio |r_{l+1}|
-            r[l] = min(r[l], ratio * r[l + 1])
-        if r[0] < self.bounds[0]:  # too many poles for the interval: pack them from the lower bound
-            r = self.bounds[0] / ratio ** np.arange(r.size)
-            r = np.minimum(r, self.bounds[1])
-        return r, D[:, order], E[order]
-
-    def pack(self, poles, D, E):
-        """Unknown vector [r / k_max, vec D, vec E (, vec Im D, vec Im E)], column-major."""
-        r = np.clip(poles, *self.bounds) / self.kref
-        parts = [r, D.real.ravel(order="F"), E.real.ravel(order="F")]
-        if self.data.complex:
-            parts += [D.imag.ravel(order="F"), E.imag.ravel(order="F")]
-        return np.concatenate(parts)
-
-    def unpack(self, x):
-        m, n = self.data.m, self.n_p
-        x = np.asarray(x, dtype=float).ravel()
-        poles = np.clip(self.kref * x[:n], *self.bounds)
-        blocks = np.split(x[n:], np.cumsum([m * n, n * m, m * n])) if self.data.complex else np.split(x[n:], [m * n])
-        D = blocks[0].reshape(m, n, order="F")
-        E = blocks[1].reshape(n, m, order="F")
-        if self.data.complex:
-            D = D + 1j * blocks[2].reshape(m, n, order="F")
-            E = E + 1j * blocks[3].reshape(n, m, order="F")
-        return poles, D, E
-
-    def solve(self, poles, D, E):
-        """One IPOPT run from (poles, D, E); returns (poles, D, E, stats) with poles inside the bounds."""
-        poles, D, E = self.feasible(poles, *_balance(D, E))
-        n = self.n_p
-        x0 = self.pack(poles, D, E)
-        lbx, ubx = np.full(x0.size, -np.inf), np.full(x0.size, np.inf)
-        lbx[:n], ubx[:n] = self.bounds[0] / self.kref, self.bounds[1] / self.kref
-        t0 = time.perf_counter()
-        out, stats = ipopt.solve(self.solver, x0=x0, lbx=lbx, ubx=ubx, lbg=0.0, ubg=np.inf, p=self.p)
-        # the bounds hold to IPOPT's bound_relax_factor: unpack clips onto the stable interval
-        poles, D, E = self.unpack(out["x"])
-        return poles, D, E, {"status": stats.get("return_status", "unknown"),
-                             "success": bool(stats.get("success", False)),
-                             "iterations": int(stats.get("iter_count", -1)),
-                             "time": time.perf_counter() - t0}
-
-
-def _random_start(data, n, bounds, rng, sweeps):
-    """Random poles (log-uniform over the tabulated k range) and D; D, E refined by ALS sweeps."""
-    b_lo, b_hi = _useful_range(data, bounds)
-    poles = np.sort(-np.exp(rng.uniform(np.log(b_lo), np.log(b_hi), n)))
-    D0 = rng.standard_normal((data.m, n))
-    if data.complex:
-        D0 = D0 + 1j * rng.standard_normal((data.m, n))
-    res = als_fit(data, poles, D0, max_iter=sweeps)
-    return poles, res["D"], res["E"]
-
-
-def _continuation_start(data, previous, bounds, sweeps):
-    """Poles of ``previous`` (n - 1 poles) plus one more; D, E by ALS sweeps.
+def _continuation_theta(data, previous, bounds, cost, sweeps):
+    """Poles and D of ``previous`` (n - 1 real poles) plus one more pole; D by sweeps.
 
     The new pole is tried in the middle (in log) of every gap between the previous poles
-    and the ends of the tabulated range; the candidate with the lowest J after the ALS
-    sweeps is kept.
+    and the ends of the tabulated range; the candidate with the lowest J after the sweeps
+    is kept.
     """
-    old = np.sort(np.clip(previous.poles, *bounds))
+    order = np.argsort(previous.poles)
+    old = np.clip(np.asarray(previous.poles)[order], *bounds)
     b_lo, b_hi = _useful_range(data, bounds)
     edges = np.log(np.concatenate([[b_lo], -old[::-1], [b_hi]]))
-    order = np.argsort(previous.poles)
-    D_prev = np.asarray(previous.D)[:, order]
-    scale = np.linalg.norm(D_prev) / max(1, D_prev.shape[1]) or 1.0
-    D0 = np.concatenate([D_prev, 1e-3 * scale * np.ones((data.m, 1))], axis=1)
+    lay = cost.layout
+    Dp = np.asarray(previous.D)[:, order]
+    scale = np.linalg.norm(Dp) / max(1, Dp.shape[1]) or 1.0
+    Dn = np.concatenate([Dp, 1e-3 * scale * np.ones((data.m, 1))], axis=1)
+    D0 = _stack(Dn, 1, lay.complex)
     best = None
     for g in range(edges.size - 1):
-        poles = np.clip(np.concatenate([previous.poles[order], [-np.exp(0.5 * (edges[g] + edges[g + 1]))]]), *bounds)
-        res = als_fit(data, poles, D0, max_iter=sweeps)
-        if best is None or res["J"] < best[0]:
-            best = (res["J"], poles, res["D"], res["E"])
+        poles = np.clip(np.concatenate([old, [-np.exp(0.5 * (edges[g] + edges[g + 1]))]]), *bounds)
+        D, _, f = cost.sweeps(poles, D0, sweeps)
+        if best is None or f < best[0]:
+            best = (f, poles, D)
     return best[1:]
 
 
-def _check_initial_poles(initial_poles, n_poles, bounds):
-    r = np.asarray(initial_poles, dtype=float).ravel()
-    if r.size != n_poles:
-        raise ValueError(f"initial_poles must have n_poles = {n_poles} values, got {r.size}")
-    if not np.all(np.isfinite(r)) or np.any(r < bounds[0]) or np.any(r > bounds[1]):
-        raise ValueError(f"initial_poles {r.tolist()} must lie inside pole_bounds [{bounds[0]:g}, {bounds[1]:g}]")
-    return np.sort(r)
+def _check_initial_poles(initial_poles, layout, bounds):
+    """User's start: n_real real poles and n_pairs complex poles (either member of each conjugate pair)."""
+    r = np.asarray(initial_poles, dtype=complex).ravel()
+    if r.size != layout.n_states:
+        raise ValueError(f"initial_poles must have n_poles = {layout.n_states} values, got {r.size}")
+    ok = np.all(np.isfinite(r)) and np.all((r.real >= bounds[0]) & (r.real <= bounds[1]))
+    if not ok:
+        raise ValueError(f"initial_poles {np.round(r, 6).tolist()} must have real parts inside pole_bounds "
+                         f"[{bounds[0]:g}, {bounds[1]:g}]")
+    cplx = np.abs(r.imag) > 1e-12 * np.abs(r)
+    real, pairs = np.sort(r[~cplx].real), r[cplx & (r.imag > 0)]
+    if real.size != layout.n_real or pairs.size != layout.n_pairs:
+        raise ValueError(f"initial_poles must hold {layout.n_real} real poles and {layout.n_pairs} complex pair(s) "
+                         f"(each pair as its two conjugates), got {real.size} real and {pairs.size} pair(s)")
+    return layout.theta_from(real, pairs)
 
 
-def _build_model(data, poles, D, E, info):
-    order = np.argsort(poles)
-    poles, D, E = poles[order], D[:, order], E[order]
-    D, E = _balance(D, E)
-    coef, J = polish_polynomial(data, poles, D, E)
+# ------------------------------------------------------------------ modal units, model
+def _scaled_table(table, s):
+    return GAFTable(table.k, table.A / np.outer(s, s)[None], table.reference_length, labels=table.labels,
+                    meta=table.meta)
+
+
+def _modal_units(table, backward_table, normalisation):
+    """Tables in modal units (A_ij / sqrt(n_i n_j)) and the scales sqrt(n_i), or the tables and ones."""
+    m = table.n_modes
+    if normalisation != "modal":
+        return table, backward_table, np.ones(m)
+    pts = table.A if backward_table is None else np.concatenate([table.A, np.conj(backward_table.A)])
+    s = np.sqrt(modal_scales(pts)[0])
+    back = None if backward_table is None else _scaled_table(backward_table, s)
+    return _scaled_table(table, s), back, s
+
+
+def _lag_part(data, R, D, E):
+    """s D (sI - R)^-1 E at the fitted points, (nk, m, m)."""
+    if R.shape[0] == 0:
+        return np.zeros_like(data.A)
+    return data.s[:, None, None] * np.einsum("il,nlj->nij", D, state_resolvent(R, E, data.s))
+
+
+def _build_model(table, data, layout, theta, D, E, scales, info, weights):
+    """The model in table units: states ordered (real poles ascending, then pairs), factors balanced,
+    the polynomial part refitted on the table (it does not depend on the units)."""
+    n = layout.n_states
+    if layout.complex:
+        D, E = D[:, :n] + 1j * D[:, n:], E[:n] + 1j * E[n:]
+    nr = layout.n_real
+    order = np.r_[np.argsort(theta[:nr]), np.arange(nr, n)]
+    theta = np.r_[np.sort(theta[:nr]), theta[nr:]]
+    D, E = D[:, order] * scales[:, None], E[order] * scales[None, :]
+    D, E = _balance_blocks(D, E, layout)
+    R = layout.state_matrix(theta)
+    y = np.moveaxis(data.target - _lag_part(data, R, D, E), 0, -1)
+    coef, cost = lstsq(data.poly_basis()[None, None], y, np.moveaxis(data.scale, 0, -1), data.complex)
     A0, A1, A2 = data.split_poly(coef)
-    info["J"] = J
     info["two_sided"] = data.backward_table is not None
-    return MinimumStateModel(A0, A1, A2, D, poles, E, data.table.reference_length,
-                             labels=data.table.labels, fit_info=info)
+    model = MinimumStateModel(A0, A1, A2, D, R if layout.n_pairs else theta, E, table.reference_length,
+                              labels=table.labels, fit_info=info)
+    info = model.fit_info
+    info["J_" + ("modal" if data.normalisation == "modal" else "appendix_a")] = float(np.sqrt(np.sum(cost)))
+    from ._error import fit_error  # the Appendix-A J of the table, as fit_error reports it
+
+    err = fit_error(model, table, weights=weights, backward_table=data.backward_table)
+    info["J"], info["J_modal"] = err.J, err.J_modal
+    return model
+
+
+def _balance_blocks(D, E, layout):
+    """Equal norms of each real state's column of D and row of E, and of each pair's two columns and rows."""
+    D, E = D.copy(), E.copy()
+    nr = layout.n_real
+    blocks = [[l] for l in range(nr)] + [[nr + 2 * k, nr + 2 * k + 1] for k in range(layout.n_pairs)]
+    for b in blocks:
+        nd, ne = np.linalg.norm(D[:, b]), np.linalg.norm(E[b])
+        if nd > 0 and ne > 0:
+            f = np.sqrt(ne / nd)
+            D[:, b] *= f
+            E[b] /= f
+    return D, E
+
+
+def _check_method_options(method, given):
+    """Options of the other method given with other than their default values: ValueError naming them."""
+    other = _ALS_ONLY if method == "nls" else _NLS_ONLY
+    defaults = {p.name: p.default for p in inspect.signature(fit_minimum_state).parameters.values()}
+    bad = sorted(name for name in other if not _same(given[name], defaults[name]))
+    if bad:
+        raise ValueError(f"options {bad} do not apply to method={method!r}: "
+                         + ("they are options of the NLS (method='nls')" if method == "als"
+                            else "they are options of the ALS (method='als')"))
+
+
+def _same(a, b):
+    if a is None or b is None:
+        return a is b
+    try:
+        return bool(np.all(a == b))
+    except (TypeError, ValueError):
+        return False
 
 
 # ------------------------------------------------------------------ public API
 def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_bounds=None, weights=None,
                       match_steady=True, initial_poles=None, initial=None, complex_coefficients=None,
-                      pole_separation=0.3, max_iter=1000, tol=1e-14, als_iterations=300, start_sweeps=10,
-                      ipopt_options=None, objective="auto", backward_table=None):
-    r"""Fit Karpel's minimum-state form with n_p poles shared by all elements.
+                      complex_pairs=0, pole_separation=0.3, max_iter=1000, tol=1e-14, als_iterations=300,
+                      start_sweeps=10, ipopt_options=None, hessian="gauss-newton", normalisation="modal",
+                      backward_table=None):
+    r"""Fit Karpel's minimum-state form with n_p auxiliary states shared by all elements.
 
     Parameters
     ----------
     table : rfa.GAFTable
         Tabulated A(ik), shape (nk, m, m).
     n_poles : int
-        Number of poles n_p >= 1 (= number of auxiliary states).
+        Number of auxiliary states n_p >= 1: real poles, plus two per complex pair.
     method : {"nls", "als"}
         ``"nls"``: the whole fit (poles included) by IPOPT through CasADi.
         ``"als"``: alternating least squares of Appendix A with fixed random poles,
-        the paper's baseline.
+        the paper's baseline. Options of the other method are refused (ValueError).
     restarts : int
-        Number of starts (NLS: Roger-SVD start, continuation start when ``initial`` is
-        given, then seeded random starts; ALS: random pole sets). The best J is kept.
+        Largest number of starts (NLS: continuation when ``initial`` is given, the given
+        ``initial_poles``, log-spaced poles, Roger-SVD, relocated poles with pairs, then
+        seeded random starts; they stop once two reach the same J to 1e-5. ALS: random
+        pole sets, all run). The best J is kept.
     seed : int
         Seed of the random starts.
     pole_bounds : (float, float), optional
-        (lower, upper) bounds on the poles, lower < upper < 0. Default
-        (-10 k_max, -min(k_1, k_max / 100) / 2), k_1 the smallest positive k.
+        (lower, upper) bounds on the poles (real parts of pairs), lower < upper < 0.
+        Default (-10 k_max, -min(k_1, k_max / 100) / 2), k_1 the smallest positive k.
     weights : array_like, optional
         :math:`w_{ijk}` of Appendix A, shape (nk,), (m, m) or (nk, m, m), >= 0.
     match_steady : bool
         A0 = A(0) exactly when k = 0 is tabulated (otherwise A0 is fitted).
     initial_poles : array_like, shape (n_poles,), optional
-        Extra start (NLS) or the first pole set (ALS).
+        Extra start (NLS; complex pairs as their two conjugates) or the first pole set (ALS).
     initial : rfa.MinimumStateModel, optional
-        A fit with n_poles - 1 poles on the same table: continuation start.
+        NLS: a fit with n_poles - 1 real poles on the same table: continuation start.
     complex_coefficients : bool, optional
-        Complex A0, A1, A2, D, E with real poles; default for complex-mode tables.
+        Complex A0, A1, A2, D, E with real R; default for complex-mode tables.
+    complex_pairs : int
+        NLS: number of complex-conjugate pole pairs among the n_poles states (each takes
+        two states, R gets the block :math:`[[\sigma, \omega], [-\omega, \sigma]]`,
+        :math:`\sigma < 0` by its bounds); the rest are real poles.
     pole_separation : float
-        NLS: the poles are kept ordered with :math:`|r_l| / |r_{l+1}| \ge 1 +` ``pole_separation``
-        (linear constraints). Poles that coalesce (a multiple pole, which the minimum-state
-        form can only approach with diverging D and E) make the problem ill-conditioned;
-        0 allows them.
+        NLS: the real poles are kept ordered with :math:`|r_l| / |r_{l+1}| \ge 1 +`
+        ``pole_separation`` (linear constraints). Poles that coalesce (a multiple pole,
+        which the minimum-state form can only approach with diverging D and E) make the
+        problem ill-conditioned; 0 allows them.
     max_iter, tol : int, float
         IPOPT iteration limit and tolerance (on J^2 normalised by its value without lags).
     ipopt_options : dict, optional
         Further IPOPT options (names without the ``ipopt.`` prefix).
-    objective : {"auto", "residual", "gram"}
-        How CasADi evaluates J^2: from the stacked residuals (exact to machine
-        precision, used for small tables), or through n_b x n_b Gram matrices (the
-        same function, several times cheaper Hessians on big tables, resolving J^2
-        only to about 1e-13 of its value without lags). "auto": Gram when
-        2 nk m^2 > 3000.
+    hessian : {"gauss-newton", "exact"}
+        NLS: the Hessian IPOPT gets: the Gauss-Newton part (positive semi-definite, the
+        default: from the starts IPOPT then takes full steps where the exact Hessian's
+        negative curvature made it regularise and crawl, 86 against 177 iterations on a
+        16-pole Goland fit), or the exact one (quadratic convergence near a minimum).
     als_iterations : int
         Sweep limit of the ALS method.
     start_sweeps : int
-        ALS sweeps that set D, E of the random and continuation NLS starts.
+        NLS: alternating least-squares sweeps that set D, E of the starts.
+    normalisation : {"modal", "appendix-a"}
+        The element normalisation M_ij of the cost (:mod:`rfa._fitdata`): "modal" (the
+        default) does not change with the units of the table or the scaling of its
+        modes; "appendix-a" is the paper's :math:`\max(1, \max_k |A_{ij}|^2)`.
     backward_table : rfa.GAFTable, optional
         Complex-mode tables (phase number 0 < n < N/2): the table of phase number N - n
         on the same k. The fit then also matches :math:`A_n(-ik) = \overline{A_{N-n}(ik)}`,
@@ -483,20 +575,23 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
     -------
     rfa.MinimumStateModel
         ``fit_info``: method, status (IPOPT return status of the kept start), converged,
-        J, restarts (start, J, status, iterations, time of each), time, build_time,
-        pole_bounds, poles_at_bounds, options.
+        J (Appendix A, as :func:`rfa.fit_error`), J_modal, the minimised J of the
+        normalisation used (``J_modal`` or ``J_appendix_a``), restarts (start, J, status,
+        iterations, time of each), time, build_time, pole_bounds, poles_at_bounds,
+        poles_below_data (magnitudes below the smallest tabulated nonzero k), options.
 
     Raises
     ------
     ValueError
-        n_poles < 1, more unknowns than data, pole bounds without stable poles,
-        bad weights or starts.
+        n_poles < 1, more unknowns than data, pole bounds without stable poles, bad
+        weights or starts, options of the other method.
 
     Warns
     -----
     RuntimeWarning
-        When IPOPT (or ALS) did not converge for the kept solution; ``fit_info["converged"]``
-        is then False.
+        When IPOPT (or ALS) did not converge for the kept solution (``fit_info["converged"]``
+        is then False), and when a pole is slower than the default upper pole bound allows
+        (user bounds only; its lag is hardly determined by the data).
 
     Notes
     -----
@@ -517,95 +612,162 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
     restarts = _check_int("restarts", restarts, 1)
     if method not in ("nls", "als"):
         raise ValueError(f"method must be 'nls' or 'als', got {method!r}")
-    data = FitData(table, weights=weights, match_steady=match_steady, complex_coefficients=complex_coefficients,
-                   backward_table=backward_table)
-    if not np.any(data.k > 0):
+    _check_method_options(method, {"initial": initial, "complex_pairs": complex_pairs,
+                                   "pole_separation": pole_separation, "max_iter": max_iter, "tol": tol,
+                                   "start_sweeps": start_sweeps, "ipopt_options": ipopt_options,
+                                   "hessian": hessian, "als_iterations": als_iterations})
+    complex_pairs = _check_int("complex_pairs", complex_pairs, 0)
+    if 2 * complex_pairs > n_poles:
+        raise ValueError(f"complex_pairs = {complex_pairs} pairs need {2 * complex_pairs} states, more than "
+                         f"n_poles = {n_poles}")
+    if hessian not in _HESSIANS:
+        raise ValueError(f"hessian must be one of {', '.join(map(repr, _HESSIANS))}, got {hessian!r}")
+    # the fit in modal units (FitData checks the tables and the normalisation's name first)
+    data_table = FitData(table, weights=weights, match_steady=match_steady,
+                         complex_coefficients=complex_coefficients, backward_table=backward_table,
+                         normalisation=normalisation)
+    tab_n, back_n, scales = _modal_units(table, backward_table, normalisation)
+    data = FitData(tab_n, weights=weights, match_steady=match_steady, complex_coefficients=complex_coefficients,
+                   backward_table=back_n, normalisation=normalisation)
+    if not np.any(data.k != 0):
         raise ValueError("the table has only k = 0: lags cannot be fitted")
     bounds = check_pole_bounds(pole_bounds, data)
     c = 2 if data.complex else 1
     m = data.m
     data.check_unknowns(c * (m * m * data.n_poly + 2 * m * n_poles) + n_poles, 2 * m * m,
                         f"a minimum-state fit with {n_poles} pole(s)")
-    r_init = None if initial_poles is None else _check_initial_poles(initial_poles, n_poles, bounds)
+    layout = PoleLayout(n_poles - 2 * complex_pairs, complex_pairs, data.complex)
+    theta_init = None if initial_poles is None else _check_initial_poles(initial_poles, layout, bounds)
     if initial is not None:
-        if not isinstance(initial, MinimumStateModel) or initial.n_modes != m or initial.n_states != n_poles - 1:
-            raise ValueError(f"initial must be a MinimumStateModel of {m} coordinates with n_poles - 1 = {n_poles - 1} poles")
+        if (not isinstance(initial, MinimumStateModel) or initial.n_modes != m or initial.n_states != n_poles - 1
+                or initial.has_complex_poles or complex_pairs):
+            raise ValueError(f"initial must be a MinimumStateModel of {m} coordinates with n_poles - 1 = "
+                             f"{n_poles - 1} real poles (continuation; not with complex_pairs)")
     rng = np.random.default_rng(seed)
     t0 = time.perf_counter()
-    info = {"method": method, "n_poles": n_poles, "pole_bounds": list(bounds), "steady_matched": data.match_steady,
-            "complex_coefficients": data.complex, "weighted": weights is not None, "seed": seed,
-            "options": {"restarts": restarts, "max_iter": max_iter, "tol": tol, "als_iterations": als_iterations,
-                        "start_sweeps": start_sweeps}}
+    info = {"method": method, "n_poles": n_poles, "complex_pairs": complex_pairs, "pole_bounds": list(bounds),
+            "steady_matched": data.match_steady, "complex_coefficients": data.complex,
+            "weighted": weights is not None, "seed": seed, "normalisation": normalisation,
+            "options": {"restarts": restarts}}
     if method == "als":
-        return _fit_als(data, n_poles, restarts, rng, bounds, r_init, als_iterations, info, t0)
+        info["options"].update(als_iterations=als_iterations)
+        theta, D, E = _fit_als(data, layout, restarts, rng, bounds, theta_init, als_iterations, info, t0)
+        return _build_model(table, data_table, layout, theta, D, E, scales, info, weights)
 
     if not (np.isfinite(pole_separation) and 0 <= pole_separation):
         raise ValueError(f"pole_separation must be >= 0, got {pole_separation!r}")
-    if n_poles > 1 and (1 + pole_separation) ** (n_poles - 1) > bounds[0] / bounds[1]:
-        raise ValueError(f"{n_poles} poles separated by the ratio 1 + {pole_separation:g} do not fit inside "
+    nr = layout.n_real
+    if nr > 1 and (1 + pole_separation) ** (nr - 1) > bounds[0] / bounds[1]:
+        raise ValueError(f"{nr} poles separated by the ratio 1 + {pole_separation:g} do not fit inside "
                          f"pole_bounds ({bounds[0]:g}, {bounds[1]:g}): widen the bounds or lower pole_separation")
-    problem = _NLSProblem(data, n_poles, bounds, max_iter, tol, ipopt_options=ipopt_options,
-                          separation=pole_separation, objective=objective)
-    info["options"].update(pole_separation=pole_separation, ipopt_options=dict(ipopt_options or {}),
-                           objective="gram" if problem.gram else "residual")
-    starts = [("roger-svd", lambda: _best_roger_svd_start(data, n_poles, bounds))]
+    info["options"].update(max_iter=max_iter, tol=tol, start_sweeps=start_sweeps, pole_separation=pole_separation,
+                           ipopt_options=dict(ipopt_options or {}), hessian=hessian)
+    problem = _NLSProblem(data, layout, bounds, max_iter, tol, ipopt_options=ipopt_options,
+                          separation=pole_separation, hessian=hessian)
+    cost = problem.cost
+
+    def swept(theta, D0=None):
+        D0 = rng.standard_normal((m, layout.n_p)) if D0 is None else D0
+        return theta, cost.sweeps(theta, D0, start_sweeps)[0]
+
+    starts = []
     if initial is not None:
-        starts.append(("continuation", lambda: _continuation_start(data, initial, bounds, start_sweeps)))
-    if r_init is not None:
-        def given():
-            D0 = rng.standard_normal((m, n_poles))
-            res = als_fit(data, r_init, D0, max_iter=start_sweeps)
-            return r_init, res["D"], res["E"]
-        starts.append(("initial_poles", given))
+        prev = MinimumStateModel(initial.A0, initial.A1, initial.A2, np.asarray(initial.D) / scales[:, None],
+                                 initial.poles, np.asarray(initial.E) / scales[None, :], tab_n.reference_length)
+        starts.append(("continuation", lambda: _continuation_theta(data, prev, bounds, cost, start_sweeps)))
+    if theta_init is not None:
+        starts.append(("initial_poles", lambda: swept(theta_init)))
+    starts.append(("log-spaced", lambda: swept(_log_spaced_start(data, layout, bounds))))
+    if layout.n_pairs == 0:
+        def roger_svd():
+            poles, D, _ = _best_roger_svd_start(data, n_poles, bounds)
+            return problem.feasible(poles, _stack(D, 1, data.complex))
+        starts.append(("roger-svd", roger_svd))
+    else:
+        def relocated():
+            theta = _relocated_theta(data, layout, bounds)
+            return swept(_random_theta(data, layout, bounds, rng) if theta is None else theta)
+        starts.append(("relocated", relocated))
     while len(starts) < restarts:
-        starts.append(("random", lambda: _random_start(data, n_poles, bounds, rng, start_sweeps)))
+        starts.append(("random", lambda: swept(_random_theta(data, layout, bounds, rng))))
     best, runs = None, []
-    for name, make in starts[:max(restarts, 1 + (initial is not None) + (r_init is not None))]:
+    for name, make in starts[:max(restarts, 1 + (initial is not None) + (theta_init is not None))]:
         ts = time.perf_counter()
-        poles0, D0, E0 = make()
-        poles, D, E, st = problem.solve(poles0, D0, E0)
-        _, J = polish_polynomial(data, poles, D, E)
-        st.update(start=name, J=J, time=time.perf_counter() - ts)
+        theta0, D0 = make()
+        theta, D, E, st = problem.solve(theta0, D0)
+        st.update(start=name, time=time.perf_counter() - ts)
         runs.append(st)
-        log.info("MS-NLS start %s: J = %.6e, IPOPT %s in %d iterations", name, J, st["status"], st["iterations"])
-        if best is None or J < best[0]:
-            best = (J, poles, D, E, st)
-    J, poles, D, E, st = best
+        log.info("MS-NLS start %s: J = %.6e, IPOPT %s in %d iterations", name, st["J"], st["status"],
+                 st["iterations"])
+        if best is None or st["J"] < best[0]:
+            best = (st["J"], theta, D, E, st)
+        Js = np.sort([r["J"] for r in runs])
+        if Js.size > 1 and Js[1] - Js[0] <= _AGREE * Js[0]:
+            break  # the best J has been reached twice
+    J, theta, D, E, st = best
     info.update(status=st["status"], converged=st["status"] in _SUCCESS, restarts=runs,
                 time=time.perf_counter() - t0, build_time=problem.build_time, start=st["start"],
                 J_history=[r["J"] for r in runs])
-    span = bounds[1] - bounds[0]
-    info["poles_at_bounds"] = int(np.sum((poles - bounds[0] < 1e-9 * span) | (bounds[1] - poles < 1e-9 * span)))
+    _report_poles(data, layout, theta, bounds, info)
     if not info["converged"]:
         warnings.warn(f"minimum-state NLS: IPOPT returned {st['status']!r} for the best start (J = {J:.4g}); "
                       "the fit is not a converged optimum", RuntimeWarning, stacklevel=2)
-    return _build_model(data, poles, D, E, info)
+    return _build_model(table, data_table, layout, theta, D, E, scales, info, weights)
 
 
-def _fit_als(data, n_poles, restarts, rng, bounds, r_init, max_iter, info, t0):
-    """Appendix-A alternating least squares from random poles, best of ``restarts``."""
+def _report_poles(data, layout, theta, bounds, info):
+    """Poles at the bounds, and poles slower than the data.
+
+    A pole of magnitude below the smallest tabulated nonzero k (``poles_below_data``) has a
+    lag s/(s - r) close to 1 at every tabulated point: its shape rests on the step between
+    A(0) and the first tabulated k alone (the log singularity of Theodorsen's function at
+    k = 0 is fitted that way). The default bounds allow down to half that k; further
+    below (user bounds) a RuntimeWarning says so.
+    """
+    real = np.r_[theta[:layout.n_real], theta[layout.n_real::2]]  # real poles and real parts of pairs
+    span = bounds[1] - bounds[0]
+    info["poles_at_bounds"] = int(np.sum((real - bounds[0] < 1e-9 * span) | (bounds[1] - real < 1e-9 * span)))
+    mags = np.r_[np.abs(theta[:layout.n_real]), np.hypot(theta[layout.n_real::2], theta[layout.n_real + 1::2])]
+    k1 = float(np.min(np.abs(data.k[data.k != 0])))
+    info["poles_below_data"] = np.sort(mags[mags < k1]).tolist()
+    if info["poles_below_data"]:
+        log.info("minimum-state fit: pole magnitudes %s below the smallest tabulated nonzero k = %g",
+                 info["poles_below_data"], k1)
+    floor = -data.default_pole_bounds()[1]
+    far = mags[mags < floor * (1 - 1e-9)]
+    if far.size:
+        warnings.warn(f"minimum-state fit: {far.size} pole(s) of magnitude {np.round(np.sort(far), 6).tolist()} "
+                      f"below the default upper pole bound {-floor:g} (the smallest tabulated nonzero k is "
+                      f"{k1:g}): their lags are hardly determined by the table (tabulate smaller k, or raise the "
+                      "upper pole bound)", RuntimeWarning, stacklevel=3)
+
+
+def _fit_als(data, layout, restarts, rng, bounds, theta_init, max_iter, info, t0):
+    """Appendix-A alternating least squares from random poles, best of ``restarts``: (poles, D, E) stacked."""
     best, runs = None, []
     b_lo, b_hi = _useful_range(data, bounds)
-    for n in range(restarts):
+    n = layout.n_states
+    for r in range(restarts):
         ts = time.perf_counter()
-        if n == 0 and r_init is not None:
-            poles = r_init
+        if r == 0 and theta_init is not None:
+            poles = np.sort(theta_init)
         else:
-            poles = np.sort(-np.exp(rng.uniform(np.log(b_lo), np.log(b_hi), n_poles)))
-        D0 = rng.standard_normal((data.m, n_poles))
+            poles = np.sort(-np.exp(rng.uniform(np.log(b_lo), np.log(b_hi), n)))
+        D0 = rng.standard_normal((data.m, n))
         if data.complex:
-            D0 = D0 + 1j * rng.standard_normal((data.m, n_poles))
+            D0 = D0 + 1j * rng.standard_normal((data.m, n))
         res = als_fit(data, poles, D0, max_iter=max_iter)
-        runs.append({"start": "random" if n or r_init is None else "initial_poles", "J": res["J"],
-                     "iterations": res["iterations"], "converged": res["converged"], "time": time.perf_counter() - ts,
-                     "poles": poles.tolist()})
-        log.info("MS-ALS start %d: J = %.6e after %d sweeps", n, res["J"], res["iterations"])
+        runs.append({"start": "random" if r or theta_init is None else "initial_poles", "J": res["J"],
+                     "iterations": res["iterations"], "converged": res["converged"],
+                     "time": time.perf_counter() - ts, "poles": poles.tolist()})
+        log.info("MS-ALS start %d: J = %.6e after %d sweeps", r, res["J"], res["iterations"])
         if best is None or res["J"] < best[0]:
             best = (res["J"], poles, res, runs[-1])
     J, poles, res, run = best
     info.update(status="converged" if res["converged"] else "max_iter", converged=res["converged"], restarts=runs,
                 time=time.perf_counter() - t0, J_history=res["history"])
+    _report_poles(data, layout, poles, bounds, info)
     if not res["converged"]:
         warnings.warn(f"minimum-state ALS did not converge in {max_iter} sweeps (J = {J:.4g})", RuntimeWarning,
                       stacklevel=3)
-    return _build_model(data, poles, res["D"], res["E"], info)
+    return poles, _stack(res["D"], 1, data.complex), _stack(res["E"], 0, data.complex)

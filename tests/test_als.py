@@ -43,7 +43,7 @@ def test_random_poles_stay_fixed_and_best_restart_is_kept():
     model = rfa.fit_minimum_state(tab, 3, method="als", restarts=3, seed=4)
     runs = model.fit_info["restarts"]
     assert len(runs) == 3
-    assert model.fit_info["J"] == pytest.approx(min(r["J"] for r in runs), rel=1e-9)
+    assert model.fit_info["J_modal"] == pytest.approx(min(r["J"] for r in runs), rel=1e-9)
     best = runs[int(np.argmin([r["J"] for r in runs]))]
     np.testing.assert_allclose(np.sort(model.poles), np.sort(best["poles"]))
     lo, hi = model.fit_info["pole_bounds"]

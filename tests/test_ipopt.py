@@ -104,3 +104,30 @@ def test_interruptible_keeps_a_handler_that_does_not_raise():
         assert hits == [signal.SIGINT]
     finally:
         signal.signal(signal.SIGINT, previous)
+
+
+def test_callback_nlp_solves_with_python_derivatives_and_linear_constraints():
+    """Rosenbrock with x0 + x1 <= 1.5: the constrained minimum lies on the line (KKT by hand)."""
+    import numpy as np
+
+    calls = [0, 0, 0]
+
+    def oracle(x, order):
+        calls[order] += 1
+        a, b = x
+        if order == 0:
+            return (1 - a) ** 2 + 100 * (b - a * a) ** 2
+        if order == 1:
+            return np.array([-2 * (1 - a) - 400 * a * (b - a * a), 200 * (b - a * a)])
+        return np.array([[2 - 400 * (b - 3 * a * a), -400 * a], [-400 * a, 200.0]])
+
+    solver = _ipopt.callback_nlp("rosenbrock", 2, oracle, A=[[1.0, 1.0]], options={"ipopt.print_level": 0,
+                                                                                  "ipopt.sb": "yes"})
+    out, stats = _ipopt.solve(solver, x0=[-1.2, 1.0], lbg=-np.inf, ubg=1.5)
+    x = np.asarray(out["x"]).ravel()
+    assert stats["success"] and calls[2] > 0
+    g = oracle(x, 1)
+    assert x.sum() == pytest.approx(1.5, abs=1e-8)  # active constraint
+    assert g[0] == pytest.approx(g[1], abs=1e-6)  # gradient parallel to (1, 1)
+    out, stats = _ipopt.solve(solver, x0=[-1.2, 1.0], lbg=-np.inf, ubg=10.0)  # inactive: the unconstrained (1, 1)
+    np.testing.assert_allclose(np.asarray(out["x"]).ravel(), [1.0, 1.0], atol=1e-8)

@@ -86,7 +86,7 @@ def test_continuation_start_and_fit_info_round_trip(tmp_path):
     tab, _ = _known(2, poles, seed=5, nk=20)
     two = rfa.fit_minimum_state(tab, 2, restarts=1)
     three = rfa.fit_minimum_state(tab, 3, restarts=2, initial=two)
-    assert [r["start"] for r in three.fit_info["restarts"]] == ["roger-svd", "continuation"]
+    assert [r["start"] for r in three.fit_info["restarts"]] == ["continuation", "log-spaced"]
     assert three.fit_info["J"] < 1e-6
     path = tmp_path / "ms.npz"
     three.save(path, table=tab)
@@ -161,16 +161,16 @@ def test_weighted_wing_fit_reproduces_the_pk_flutter_speed():
     assert abs(V_ss / V_pk - 1) < 5e-3
 
 
-def test_gram_and_residual_objectives_give_the_same_fit():
+def test_hessian_choices_reach_the_same_fit():
     tab = typical_section().gaf(np.r_[0.0, np.linspace(0.05, 1.5, 15)])
     w = np.random.default_rng(0).uniform(0.5, 2.0, tab.A.shape[1:])  # per-element weights: one k profile
-    res = rfa.fit_minimum_state(tab, 3, restarts=1, weights=w, objective="residual")
-    gram = rfa.fit_minimum_state(tab, 3, restarts=1, weights=w, objective="gram")
-    assert gram.fit_info["options"]["objective"] == "gram"
-    assert gram.fit_info["J"] == pytest.approx(res.fit_info["J"], rel=1e-8)
-    np.testing.assert_allclose(gram.poles, res.poles, rtol=1e-5)
-    with pytest.raises(ValueError, match="objective"):
-        rfa.fit_minimum_state(tab, 2, objective="normal")
+    fits = {h: rfa.fit_minimum_state(tab, 3, restarts=1, weights=w, hessian=h) for h in ("exact", "gauss-newton")}
+    for h, model in fits.items():
+        assert model.fit_info["converged"] and model.fit_info["options"]["hessian"] == h
+        assert model.fit_info["J"] == pytest.approx(fits["exact"].fit_info["J"], rel=1e-6)
+        np.testing.assert_allclose(model.poles, fits["exact"].poles, rtol=1e-4)
+    with pytest.raises(ValueError, match="hessian"):
+        rfa.fit_minimum_state(tab, 2, hessian="bfgs")
 
 
 def _complex_model(rng, m, poles):
@@ -236,3 +236,112 @@ def test_noise_in_the_steady_imaginary_part_keeps_a_real_fit():
     res = flutter.state_space_eigen(case.system, model, np.linspace(2.0, 2.3, 7))
     assert res.n_branches == 2
     assert res.flutter_point()[0] == pytest.approx(2.1839, rel=3e-3)
+
+
+# ------------------------------------------------------------------ scale-free error, real tables, options, pairs
+def _scaled(case, table, alpha, lam):
+    """Table alpha * L A L and the system L K L, L M L (same flutter speed with density / alpha)."""
+    import flutter
+
+    L = np.diag(lam)
+    tab = rfa.GAFTable(table.k, alpha * (L @ table.A @ L), table.reference_length)
+    s = case.system
+    sys_ = flutter.AeroelasticSystem(L @ s.K @ L, L @ s.M @ L, None, reference_length=s.reference_length,
+                                     density=s.density / alpha)
+    return tab, sys_
+
+
+def test_units_and_modal_scaling_change_neither_poles_nor_flutter_point():
+    import flutter
+
+    case = typical_section()
+    tab = case.gaf(np.r_[0.0, np.linspace(0.05, 1.5, 15)])
+    V = np.linspace(2.0, 2.4, 9)
+    ref = rfa.fit_minimum_state(tab, 3, restarts=2)
+    Vf, wf = flutter.state_space_eigen(case.system, ref, V).flutter_point()
+    for alpha, lam in ((1e-3, [1.0, 1.0]), (1.0, [1.0, 7.3]), (2.5e-4, [0.2, 30.0])):
+        tab2, sys2 = _scaled(case, tab, alpha, np.array(lam))
+        model = rfa.fit_minimum_state(tab2, 3, restarts=2)
+        np.testing.assert_allclose(model.poles, ref.poles, rtol=1e-7)
+        assert model.fit_info["J_modal"] == pytest.approx(ref.fit_info["J_modal"], rel=1e-7)
+        V2, w2 = flutter.state_space_eigen(sys2, model, V).flutter_point()
+        assert V2 == pytest.approx(Vf, rel=1e-7) and w2 == pytest.approx(wf, rel=1e-7)
+    # the paper's normalisation measures the 1e-3 table in absolute terms: another fit
+    paper = rfa.fit_minimum_state(_scaled(case, tab, 1e-3, np.ones(2))[0], 3, restarts=2, normalisation="appendix-a")
+    assert np.max(np.abs(paper.poles / ref.poles - 1)) > 1e-4
+
+
+def _nastran_like(seed=0):
+    """A known 6-mode model with what real tables have: a rigid mode (A(0) singular), a mode without
+    aerodynamic coupling (zero row and column), entries of order 1e-3, k from 0.001 to 10, no k = 0."""
+    rng = np.random.default_rng(seed)
+    m, poles = 6, np.array([-0.02, -0.3, -2.0])
+    D, E = rng.normal(size=(m, 3)), rng.normal(size=(3, m))
+    A0, A1, A2 = rng.normal(size=(m, m)), rng.normal(size=(m, m)), 0.05 * rng.normal(size=(m, m))
+    A0[:, 0] = 0.0  # rigid plunge: no stiffness term
+    for X in (A0, A1, A2, D.T, E):
+        X[..., 4] = 0.0  # mode 5 uncoupled
+    for X in (A0, A1, A2, D):
+        X[4] = 0.0
+    true = rfa.MinimumStateModel(1e-3 * A0, 1e-3 * A1, 1e-3 * A2, 1e-3 * D, poles, E, 1.0)
+    k = np.array([0.001, 0.01, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.65, 0.8, 1.0, 1.5, 2.0, 5.0, 10.0])
+    return rfa.GAFTable(k, true(1j * k), 1.0), true
+
+
+def test_real_table_features_rigid_mode_zero_rows_small_entries_no_steady_point():
+    tab, true = _nastran_like()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)  # no warning: converged, no pole below the default bound
+        model = rfa.fit_minimum_state(tab, 3, restarts=3)
+    assert model.fit_info["converged"] and not model.fit_info["steady_matched"]
+    assert model.fit_info["J_modal"] < 1e-7
+    np.testing.assert_allclose(np.sort(model.poles), np.sort(true.poles), rtol=1e-5)
+    s = np.array([0.0, 0.003j, 0.7j, 8.0j])
+    np.testing.assert_allclose(model(s), true(s), atol=1e-8 * np.abs(tab.A).max())
+    assert np.all(np.isfinite(model.D)) and np.all(np.isfinite(model.E))
+    A = model(s)
+    top = np.abs(tab.A).max()
+    assert np.abs(A[:, 4]).max() < 1e-12 * top and np.abs(A[:, :, 4]).max() < 1e-12 * top  # the uncoupled mode
+    assert model.fit_info["poles_below_data"] == []
+
+
+def test_a_pole_below_the_data_is_said():
+    tab, true = _known(2, [-2e-4, -0.5], seed=6, nk=20)  # k from 0.02: the slow lag is a step at k = 0
+    with pytest.warns(RuntimeWarning, match="below the default upper pole bound"):
+        model = rfa.fit_minimum_state(tab, 2, restarts=2, pole_bounds=(-5.0, -1e-5))
+    assert len(model.fit_info["poles_below_data"]) == 1 and model.fit_info["poles_below_data"][0] < 0.01
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)  # the default bounds keep it at k_1 / 2: no warning
+        model = rfa.fit_minimum_state(tab, 2, restarts=2)
+    assert model.fit_info["poles_below_data"] == [pytest.approx(0.01)]
+
+
+def test_options_of_the_other_method_are_refused():
+    tab, _ = _known(2, [-0.1, -0.5], nk=20)
+    with pytest.raises(ValueError, match=r"\['ipopt_options', 'pole_separation'\] do not apply to method='als'"):
+        rfa.fit_minimum_state(tab, 2, method="als", pole_separation=0.1, ipopt_options={"tol": 1e-8})
+    with pytest.raises(ValueError, match=r"\['als_iterations'\] do not apply to method='nls'"):
+        rfa.fit_minimum_state(tab, 2, als_iterations=50)
+    with pytest.raises(ValueError, match="complex_pairs"):
+        rfa.fit_minimum_state(tab, 2, complex_pairs=2)
+    with pytest.raises(ValueError, match="normalisation"):
+        rfa.fit_minimum_state(tab, 2, normalisation="unit")
+    rfa.fit_minimum_state(tab, 2, method="als", pole_separation=0.3, restarts=1)  # a default is no option given
+
+
+def test_complex_pole_pair_is_recovered_by_the_same_core():
+    rng = np.random.default_rng(4)
+    m = 3
+    R = np.zeros((4, 4))
+    R[0, 0], R[1, 1] = -0.15, -1.2
+    R[2:, 2:] = [[-0.08, 0.9], [-0.9, -0.08]]
+    true = rfa.MinimumStateModel(rng.normal(size=(m, m)), rng.normal(size=(m, m)), 0.1 * rng.normal(size=(m, m)),
+                                 rng.normal(size=(m, 4)), R, rng.normal(size=(4, m)), 1.0)
+    k = np.r_[0.0, np.linspace(0.02, 2.0, 40)]
+    tab = rfa.GAFTable(k, true(1j * k), 1.0)
+    model = rfa.fit_minimum_state(tab, 4, complex_pairs=1, restarts=3)
+    assert model.has_complex_poles and model.fit_info["complex_pairs"] == 1
+    np.testing.assert_allclose(np.sort_complex(model.poles), np.sort_complex(true.poles), rtol=1e-8)
+    assert model.fit_info["J_modal"] < 1e-9
+    lam = model.poles
+    assert np.all(lam.real < 0)
