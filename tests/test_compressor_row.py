@@ -4,12 +4,13 @@ import numpy as np
 import pytest
 
 from flutter.aero.cascade import FlatPlateCascade
+from flutter.aero.compressible_cascade import CompressibleCascade, cut_on_frequency
 from flutter.cases.compressor_row import compressor_row, inlet_density
 
 
 @pytest.fixture(scope="module")
 def case():
-    return compressor_row(n_panels=60)
+    return compressor_row(n_panels=60)  # compressible strips at the paper's M = 0.5
 
 
 def test_inlet_conditions_match_paper():
@@ -30,6 +31,7 @@ def test_defaults(case):
     assert case.reference_length == pytest.approx(np.interp(case.reference_radius, case.geometry.radius,
                                                             case.geometry.chord))
     assert case.phase_angle(11) == pytest.approx(np.pi)
+    assert case.mach == 0.5
 
 
 def test_default_k_covers_speed_range(case):
@@ -62,7 +64,7 @@ def test_table_equals_direct_hermitian_strip_sum(case):
     A = np.zeros((k.size, case.n_modes, case.n_modes), dtype=complex)
     for i in range(g.n_strips):
         c, b = g.chord[i], 0.5 * g.chord[i]
-        cas = FlatPlateCascade(g.gap()[i] / c, g.stagger[i], n_panels=60)
+        cas = CompressibleCascade(g.gap()[i] / c, g.stagger[i], 0.5, n_panels=60)
         C = cas.coefficients(k * b / case.reference_length, [2 * np.pi * n / 22], pitch_axis=g.elastic_axis[i])[:, 0]
         lift = c * (C[:, 0, 0, None] * h[i] / b + C[:, 0, 1, None] * al[i])  # (nk, m)
         moment = c**2 * (C[:, 1, 0, None] * h[i] / b + C[:, 1, 1, None] * al[i])
@@ -133,3 +135,56 @@ def test_system_refuses_another_rotation_speed():
     assert case.system(0, rotation_speed=case.rotation_speed).n_modes == case.n_modes
     with pytest.raises(ValueError, match="differs from the case's"):
         case.system(0, rotation_speed=0.0)  # the tables are projected on the modes at the case's speed
+
+
+def test_mach_zero_is_the_incompressible_lattice():
+    # mach=0 keeps the previous model: the same strip sum with the vortex lattice
+    inc = compressor_row(n_panels=40, mach=0)
+    n, k = 1, np.array([0.0, 0.7])
+    tab = inc.gaf(n, k)
+    h, al = inc.blade_motion(n)
+    g = inc.geometry
+    A = np.zeros((k.size, inc.n_modes, inc.n_modes), dtype=complex)
+    for i in range(g.n_strips):
+        c, b = g.chord[i], 0.5 * g.chord[i]
+        C = FlatPlateCascade(g.gap()[i] / c, g.stagger[i], n_panels=40).coefficients(
+            k * b / inc.reference_length, [2 * np.pi * n / 22], pitch_axis=g.elastic_axis[i])[:, 0]
+        lift = c * (C[:, 0, 0, None] * h[i] / b + C[:, 0, 1, None] * al[i])
+        moment = c**2 * (C[:, 1, 0, None] * h[i] / b + C[:, 1, 1, None] * al[i])
+        A -= g.strip_width[i] * (np.conj(h[i])[None, :, None] * lift[:, None, :]
+                                 + np.conj(al[i])[None, :, None] * moment[:, None, :])
+    assert np.allclose(tab.A, A, rtol=1e-10, atol=1e-14 * np.abs(A).max())
+    assert tab.meta["mach"] == 0.0 and "cut_on" not in tab.meta
+
+
+def test_tables_list_the_duct_mode_cut_on_frequencies(case):
+    # phase number 1: the first duct mode of every strip cuts on at a low k (Eq. 6 of the
+    # compressible cascade, in the table's k = omega c_ref / V)
+    tab = case.gaf(1)
+    g = case.geometry
+    cut = tab.meta["cut_on"]
+    assert tab.meta["mach"] == 0.5 and cut == sorted(cut, key=lambda e: e["k"])
+    first = {e["strip"]: e["k"] for e in cut if e["mode"] == 0}
+    assert sorted(first) == list(range(g.n_strips))
+    for i, kk in first.items():
+        kb = cut_on_frequency(case.phase_angle(1), 0, g.gap()[i] / g.chord[i], g.stagger[i], 0.5)
+        assert kk == pytest.approx(kb * 2 * case.reference_length / g.chord[i], rel=1e-12)
+        assert 0 < kk < tab.k[-1]
+    assert all(0 < e["k"] <= tab.k[-1] for e in cut)
+
+
+def test_compressibility_changes_the_tables(case):
+    # same modes, M = 0.5 against M = 0: the Prandtl-Glauert-like rise of the steady loads,
+    # and different unsteady ones
+    inc = compressor_row(n_panels=60, mach=0)
+    k = np.array([0.0, 1.0])
+    a, b = case.gaf(2, k).A, inc.gaf(2, k).A
+    assert np.allclose(case.system(2).K, inc.system(2).K)
+    assert np.abs(a[0]).max() > np.abs(b[0]).max()
+    assert np.abs(a - b).max() > 0.05 * np.abs(b).max()
+
+
+def test_bad_mach():
+    for bad in (1.0, -0.1, np.nan, "0.5", True):
+        with pytest.raises(ValueError, match="mach"):
+            compressor_row(mach=bad)

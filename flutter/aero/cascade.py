@@ -150,6 +150,35 @@ def _check_k(k):
     return k
 
 
+def _check_geometry(gap_chord, stagger):
+    """(s/c, stagger) as floats, or a ValueError naming the bad one."""
+    try:
+        s_c = float(gap_chord)
+    except (TypeError, ValueError):
+        raise ValueError(f"gap_chord must be a positive number (s/c), got {gap_chord!r}") from None
+    if not (np.isfinite(s_c) and s_c > 0):
+        raise ValueError(f"gap_chord must be a positive finite gap-to-chord ratio s/c, got {gap_chord!r}")
+    try:
+        xi = float(stagger)
+    except (TypeError, ValueError):
+        raise ValueError(f"stagger must be an angle in radians, got {stagger!r}") from None
+    if not (np.isfinite(xi) and abs(xi) < 0.5 * np.pi):
+        raise ValueError(
+            f"stagger must lie strictly between -pi/2 and pi/2 rad (-90 and 90 degrees), got {stagger!r} rad"
+        )
+    return s_c, xi
+
+
+def _check_axis(a):
+    try:
+        a = float(a)
+    except (TypeError, ValueError):
+        raise ValueError(f"pitch_axis must be a finite number of semichords, got {a!r}") from None
+    if not np.isfinite(a):
+        raise ValueError(f"pitch_axis must be finite (semichords behind mid-chord), got {a!r}")
+    return a
+
+
 @dataclass(frozen=True)
 class _RowKernel:
     """Per-sigma data: LU of the bound matrix and wake influence pieces."""
@@ -161,18 +190,24 @@ class _RowKernel:
 
 
 def _solve(data, rhs):
-    """Solve the bound (Toeplitz) system: Levinson recursion, checked, LU as a fallback.
+    """Solve the bound (Toeplitz) system of ``data`` (a _RowKernel); see :func:`_solve_toeplitz`."""
+    return _solve_toeplitz(data.toeplitz, rhs)
 
-    Equal panels make the bound matrix Toeplitz, so Levinson's O(n^2) recursion applies;
-    it avoids dense LAPACK, whose threaded small-matrix calls are very slow on a loaded
-    machine. Its result is checked by an FFT product and redone by LU if inaccurate.
+
+def _solve_toeplitz(toeplitz, rhs):
+    """Solve a Toeplitz system: Levinson recursion, checked, LU as a fallback.
+
+    ``toeplitz`` is (first column, first row). Equal panels make the lattice matrices
+    Toeplitz, so Levinson's O(n^2) recursion applies; it avoids dense LAPACK, whose
+    threaded small-matrix calls are very slow on a loaded machine. Its result is checked
+    by an FFT product and redone by LU if inaccurate.
     """
-    x = solve_toeplitz(data.toeplitz, rhs)
-    res = matmul_toeplitz(data.toeplitz, x) - rhs
+    x = solve_toeplitz(toeplitz, rhs)
+    res = matmul_toeplitz(toeplitz, x) - rhs
     scale = np.abs(rhs).max() + 1e-300
     if not np.all(np.isfinite(x)) or np.abs(res).max() > 1e-10 * scale:
         log.debug("Levinson residual %.2e: falling back to LU", float(np.abs(res).max() / scale))
-        col, row = data.toeplitz
+        col, row = toeplitz
         n = col.size
         idx = np.arange(n)[:, None] - np.arange(n)[None, :]
         B = np.where(idx >= 0, col[np.abs(idx)], row[np.abs(idx)])
@@ -219,20 +254,7 @@ class FlatPlateCascade:
 
     def __init__(self, gap_chord, stagger, *, n_panels=200, wake_chords=None, far_wake=True, extrapolate=True,
                  tol=1e-13):
-        try:
-            s_c = float(gap_chord)
-        except (TypeError, ValueError):
-            raise ValueError(f"gap_chord must be a positive number (s/c), got {gap_chord!r}") from None
-        if not (np.isfinite(s_c) and s_c > 0):
-            raise ValueError(f"gap_chord must be a positive finite gap-to-chord ratio s/c, got {gap_chord!r}")
-        try:
-            xi = float(stagger)
-        except (TypeError, ValueError):
-            raise ValueError(f"stagger must be an angle in radians, got {stagger!r}") from None
-        if not (np.isfinite(xi) and abs(xi) < 0.5 * np.pi):
-            raise ValueError(
-                f"stagger must lie strictly between -pi/2 and pi/2 rad (-90 and 90 degrees), got {stagger!r} rad"
-            )
+        s_c, xi = _check_geometry(gap_chord, stagger)
         if isinstance(n_panels, bool) or int(n_panels) != n_panels or n_panels < 2:
             raise ValueError(f"n_panels must be an integer >= 2, got {n_panels!r}")
         if not (0 < tol < 1e-3):
@@ -477,15 +499,7 @@ class FlatPlateCascade:
             out = 2.0 * out - np.array(self._coarse.steady_mean_flow(a))
         return float(out[0]), float(out[1])
 
-    @staticmethod
-    def _check_axis(a):
-        try:
-            a = float(a)
-        except (TypeError, ValueError):
-            raise ValueError(f"pitch_axis must be a finite number of semichords, got {a!r}") from None
-        if not np.isfinite(a):
-            raise ValueError(f"pitch_axis must be finite (semichords behind mid-chord), got {a!r}")
-        return a
+    _check_axis = staticmethod(_check_axis)
 
 
 def cascade_coefficients(k, sigma, gap_chord, stagger, pitch_axis=0.0, *, n_panels=200, **options):

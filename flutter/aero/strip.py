@@ -1,5 +1,9 @@
 r"""Strip theory over a blade span with the flat-plate cascade: modal GAF tables per phase number.
 
+The cascade is the incompressible vortex lattice (:mod:`flutter.aero.cascade`) or, with a
+Mach number ``mach`` > 0, the compressible acoustic-mode lattice
+(:mod:`flutter.aero.compressible_cascade`); both share the conventions below.
+
 The blade is cut into strips at radii :math:`r_i`; strip i is a two-dimensional cascade of
 flat plates (chord :math:`c_i`, stagger :math:`\xi_i`, gap :math:`s_i = 2\pi r_i / N_b`)
 whose blades move in plunge :math:`h(r_i)` and pitch :math:`\alpha(r_i)` about the
@@ -42,8 +46,9 @@ import numpy as np
 from rfa import GAFTable
 
 from .cascade import FlatPlateCascade
+from .compressible_cascade import CompressibleCascade, cut_on_frequency, cut_on_modes
 
-__all__ = ["strip_real_basis_table", "strip_complex_mode_table", "strip_weights"]
+__all__ = ["strip_real_basis_table", "strip_complex_mode_table", "strip_weights", "strip_cut_on"]
 
 
 def strip_weights(radius):
@@ -93,8 +98,15 @@ def _shapes(name, value, ns, dtype):
     return a.astype(dtype)
 
 
+def _cascade(gap_chord, stagger, mach, n_panels):
+    """The cascade model of a strip: the incompressible lattice at M = 0, the compressible one above."""
+    if mach == 0:
+        return FlatPlateCascade(gap_chord, stagger, n_panels=n_panels)
+    return CompressibleCascade(gap_chord, stagger, mach, n_panels=n_panels)
+
+
 def _strip_table(radius, chord, stagger, elastic_axis, h, alpha, n_blades, k, phase_angle,
-                 reference_chord, weights, n_panels, dtype):
+                 reference_chord, weights, n_panels, dtype, mach=0.0):
     r = np.asarray(radius, dtype=float)
     w = strip_weights(r) if weights is None else None
     ns = r.size
@@ -122,13 +134,19 @@ def _strip_table(radius, chord, stagger, elastic_axis, h, alpha, n_blades, k, ph
     c_ref = float(reference_chord)
     if not (np.isfinite(c_ref) and c_ref > 0):
         raise ValueError(f"reference_chord must be a positive length, got {reference_chord!r}")
+    try:
+        mach = float(mach)
+    except (TypeError, ValueError):
+        raise ValueError(f"mach must be a Mach number in [0, 1), got {mach!r}") from None
+    if not (np.isfinite(mach) and 0.0 <= mach < 1.0):
+        raise ValueError(f"mach must be a subsonic Mach number, 0 <= mach < 1, got {mach!r}")
     nv = H.shape[1]
     A = np.zeros((k.size, nv, nv), dtype=complex)
     for i in range(ns):
         if w[i] == 0:
             continue
         gap = 2.0 * np.pi * r[i] / int(n_blades)
-        cas = FlatPlateCascade(gap / c[i], xi[i], n_panels=n_panels)
+        cas = _cascade(gap / c[i], xi[i], mach, n_panels)
         b = 0.5 * c[i]
         C = cas.coefficients(k * b / c_ref, [sigma], pitch_axis=ea[i])[:, 0]  # (nk, 2, 2)
         # force per unit span of motion j: (lift, moment) = [c (C_L.), c^2 (C_M.)] @ [h_j / b, alpha_j]
@@ -140,7 +158,7 @@ def _strip_table(radius, chord, stagger, elastic_axis, h, alpha, n_blades, k, ph
 
 
 def strip_real_basis_table(radius, chord, stagger, elastic_axis, h, alpha, n_blades, k, phase_angle, *,
-                           reference_chord, weights=None, labels=None, n_panels=200, meta=None):
+                           reference_chord, weights=None, labels=None, n_panels=200, meta=None, mach=0.0):
     r"""GAF table on real blade vectors by cascade strip theory (paper Eq. 28-32, 34).
 
     Parameters
@@ -172,6 +190,12 @@ def strip_real_basis_table(radius, chord, stagger, elastic_axis, h, alpha, n_bla
         Vortex-lattice panels per strip.
     meta : dict, optional
         Added to the table's meta.
+    mach : float, optional
+        Mach number of the flow at every strip: 0 (default) uses the incompressible vortex
+        lattice (:class:`flutter.aero.cascade.FlatPlateCascade`), 0 < M < 1 the compressible
+        cascade (:class:`flutter.aero.compressible_cascade.CompressibleCascade`), and the
+        table's meta then lists the duct-mode cut-on frequencies inside the table's k range
+        (``meta["cut_on"]``: strip, duct mode m, k in the table's units).
 
     Returns
     -------
@@ -180,15 +204,19 @@ def strip_real_basis_table(radius, chord, stagger, elastic_axis, h, alpha, n_bla
         vector j, in the paper sign convention (module notes).
     """
     k, A = _strip_table(radius, chord, stagger, elastic_axis, h, alpha, n_blades, k, phase_angle,
-                        reference_chord, weights, n_panels, float)
+                        reference_chord, weights, n_panels, float, mach)
     info = {"source": "flat-plate cascade strip theory", "phase_angle": float(phase_angle),
-            "n_blades": int(n_blades), "n_panels": int(n_panels), "reference_chord": float(reference_chord)}
+            "n_blades": int(n_blades), "n_panels": int(n_panels), "reference_chord": float(reference_chord),
+            "mach": float(mach)}
+    if mach > 0:
+        info["cut_on"] = strip_cut_on(radius, chord, stagger, n_blades, k, phase_angle, mach,
+                                      reference_chord=reference_chord)
     info.update(meta or {})
     return GAFTable(k, A, reference_length=float(reference_chord), labels=labels, meta=info)
 
 
 def strip_complex_mode_table(radius, chord, stagger, elastic_axis, h, alpha, n_blades, k, phase_angle, *,
-                             reference_chord, weights=None, labels=None, n_panels=200, meta=None):
+                             reference_chord, weights=None, labels=None, n_panels=200, meta=None, mach=0.0):
     r"""Complex-mode GAF table (Eq. 33) by way of the real-basis table of Eq. 34.
 
     Parameters are those of :func:`strip_real_basis_table`, except
@@ -227,5 +255,45 @@ def strip_complex_mode_table(radius, chord, stagger, elastic_axis, h, alpha, n_b
     real = strip_real_basis_table(
         radius, chord, stagger, elastic_axis, np.hstack([H.real, H.imag]), np.hstack([Al.real, Al.imag]),
         n_blades, k, phase_angle, reference_chord=reference_chord, weights=weights,
-        labels=[f"Re {x}" for x in names] + [f"Im {x}" for x in names], n_panels=n_panels, meta=meta)
+        labels=[f"Re {x}" for x in names] + [f"Im {x}" for x in names], n_panels=n_panels, meta=meta, mach=mach)
     return complex_mode_table(real, labels=names)
+
+
+def strip_cut_on(radius, chord, stagger, n_blades, k, phase_angle, mach, *, reference_chord):
+    """Duct modes of each strip's cascade that cut on inside the range of a table's k (Eq. 6 of
+    :mod:`flutter.aero.compressible_cascade`).
+
+    Parameters
+    ----------
+    radius, chord, stagger : array_like, shape (ns,)
+    n_blades : int
+    k : array_like, shape (nk,)
+        Table reduced frequencies omega c_ref / V.
+    phase_angle : float
+    mach : float
+    reference_chord : float
+
+    Returns
+    -------
+    list of dict
+        ``{"strip": i, "mode": m, "k": k_m}`` for every duct mode m of strip i whose cut-on
+        frequency, in the table's units (:math:`k = 2 c_{ref} k_b / c_i`), lies in
+        (0, max k]; ascending in k. Empty at M = 0.
+    """
+    r = np.asarray(radius, dtype=float)
+    ns = r.size
+    c = _station_array("chord", chord, ns, positive=True)
+    xi = _station_array("stagger", stagger, ns)
+    k = np.asarray(k, dtype=float)
+    out = []
+    if mach == 0 or k.size == 0:
+        return out
+    for i in range(ns):
+        gap_chord = 2.0 * np.pi * r[i] / int(n_blades) / c[i]
+        kb_max = float(k.max()) * 0.5 * c[i] / float(reference_chord)
+        m = cut_on_modes(kb_max, phase_angle, gap_chord, xi[i], mach)
+        kc = cut_on_frequency(phase_angle, m, gap_chord, xi[i], mach) * 2.0 * float(reference_chord) / c[i]
+        for mm, kk in zip(m, kc):
+            if 0 < kk <= k.max():
+                out.append({"strip": i, "mode": int(mm), "k": float(kk)})
+    return sorted(out, key=lambda e: e["k"])

@@ -8,8 +8,17 @@ complex modes of each phase number.
 Nominal flow (paper Case 2): inlet Mach number 0.5 from total conditions 288 K and
 101 325 Pa, i.e. static temperature 274.3 K, static pressure 85.4 kPa, density
 **1.085 kg/m^3** and speed of sound 332 m/s, inflow **V = 166 m/s**; the speed range of the
-flutter diagrams is 100-250 m/s. The cascade model is incompressible (Mach number not
-modelled) and uses the inflow speed V at every strip (no local relative velocity).
+flutter diagrams is 100-250 m/s. The strips are compressible flat-plate cascades
+(:mod:`flutter.aero.compressible_cascade`) at the inlet Mach number ``mach`` (0.5 like the
+paper), or the incompressible vortex lattice (:mod:`flutter.aero.cascade`) with
+``mach=0``; both use the inflow speed V at every strip (no local relative velocity).
+
+The Mach number is that of the tables: like the paper's, they are computed once at the
+nominal flow and used over the whole speed range of a flutter diagram, so only the nominal
+point V = 166 m/s is aerodynamically consistent (at other speeds the table's Mach number is
+not V / a). Within the table's k range some duct modes of some strips cut on (acoustic
+resonances): ``table.meta["cut_on"]`` lists them (strip, duct mode, table k); the table is
+continuous there with a square-root cusp (:mod:`flutter.aero.compressible_cascade`).
 
 Reduced frequency
 -----------------
@@ -102,10 +111,13 @@ class CompressorRow:
         None for the lowest ``n_modes``.
     rotation_speed : float
         rad/s.
+    mach : float
+        Mach number of the cascade tables (0: incompressible lattice).
     """
 
-    def __init__(self, disk, density, nominal_speed, speed_range, n_modes, n_panels, modes=None):
+    def __init__(self, disk, density, nominal_speed, speed_range, n_modes, n_panels, modes=None, mach=0.5):
         self.disk = disk
+        self.mach = float(mach)
         self.geometry = disk.geometry
         self.n_blades = int(self.geometry.n_blades)
         self.density = float(density)
@@ -122,7 +134,8 @@ class CompressorRow:
 
     def __repr__(self):
         return (f"CompressorRow(n_blades={self.n_blades}, rpm={self.rotation_speed * 30 / np.pi:.1f}, "
-                f"V={self.nominal_speed:g} m/s, rho={self.density:.4g} kg/m^3, c_ref={self.reference_length:g} m)")
+                f"V={self.nominal_speed:g} m/s, rho={self.density:.4g} kg/m^3, M={self.mach:g}, "
+                f"c_ref={self.reference_length:g} m)")
 
     # ------------------------------------------------------------------ helpers
     def _check_n(self, n):
@@ -230,7 +243,7 @@ class CompressorRow:
             np.hstack([alpha.real, alpha.imag]), self.n_blades, k, self.phase_angle(n),
             reference_chord=self.reference_length, weights=g.strip_width,
             labels=[f"Re {x}" for x in names] + [f"Im {x}" for x in names], n_panels=self.n_panels,
-            meta={"case": "compressor_row", "phase_number": n, "density": self.density})
+            meta={"case": "compressor_row", "phase_number": n, "density": self.density}, mach=self.mach)
 
     def gaf(self, n, k=None, count=None):
         r"""Complex-mode GAF table of phase number n by cascade strip theory (Eq. 33-34).
@@ -249,7 +262,8 @@ class CompressorRow:
         rfa.GAFTable
             (nk, count, count), reference length :attr:`reference_length`, paper sign
             convention (force :math:`-\tfrac12\rho V^2 A q`), Hermitian projection on the
-            mass-normalised modes of :meth:`system`.
+            mass-normalised modes of :meth:`system`; ``meta["mach"]`` and, for M > 0,
+            ``meta["cut_on"]`` (:func:`flutter.aero.strip.strip_cut_on`).
         """
         n, count = self._check_n(n), self._count(count)
         k = self.default_k(n, count) if k is None else np.asarray(k, dtype=float)
@@ -260,12 +274,12 @@ class CompressorRow:
             reference_chord=self.reference_length, weights=g.strip_width,
             labels=self._labels(n, count), n_panels=self.n_panels,
             meta={"case": "compressor_row", "phase_number": n, "density": self.density,
-                  "nominal_speed": self.nominal_speed, "rpm": self.rotation_speed * 30 / np.pi})
+                  "nominal_speed": self.nominal_speed, "rpm": self.rotation_speed * 30 / np.pi}, mach=self.mach)
         return tab
 
 
 def compressor_row(n_blades=22, *, rpm=4516.8, inflow_speed=166.0, density=None, speed_range=(100.0, 250.0),
-                   n_modes=3, n_panels=200, modes=None, **disk_options):
+                   n_modes=3, n_panels=200, modes=None, mach=0.5, **disk_options):
     """Build the compressor blade-row case (paper Case 2 conditions by default).
 
     Parameters
@@ -291,7 +305,11 @@ def compressor_row(n_blades=22, *, rpm=4516.8, inflow_speed=166.0, density=None,
         phase number (from n = 3 the edgewise mode lies above 2F): check the kept modes
         with :meth:`CompressorRow.frequencies` for other phase numbers.
     n_panels : int
-        Vortex-lattice panels per strip.
+        Lattice panels per strip.
+    mach : float
+        Mach number of the strip cascades, 0 <= mach < 1: 0.5 (default) is the paper's inlet
+        Mach number, 0 selects the incompressible vortex lattice (the previous model). It
+        selects the aerodynamics only: density and inflow speed are their own arguments.
     **disk_options
         Passed to :func:`flutter.cases.bladed_disk` (n_strips, chord, stagger_deg, ...).
 
@@ -303,8 +321,8 @@ def compressor_row(n_blades=22, *, rpm=4516.8, inflow_speed=166.0, density=None,
     --------
     >>> from flutter.cases.compressor_row import compressor_row
     >>> case = compressor_row()
-    >>> round(case.density, 3), case.nominal_speed, case.reference_length
-    (1.085, 166.0, 0.12)
+    >>> round(case.density, 3), case.nominal_speed, case.reference_length, case.mach
+    (1.085, 166.0, 0.12, 0.5)
     """
     density = inlet_density()[0] if density is None else density
     for name, v in (("density", density), ("inflow_speed", inflow_speed)):
@@ -317,5 +335,8 @@ def compressor_row(n_blades=22, *, rpm=4516.8, inflow_speed=166.0, density=None,
         raise ValueError(f"n_modes must be a positive integer, got {n_modes!r}")
     if isinstance(n_panels, bool) or not isinstance(n_panels, (int, np.integer)) or n_panels < 2 or n_panels % 2:
         raise ValueError(f"n_panels must be an even integer >= 2, got {n_panels!r}")
+    if isinstance(mach, bool) or not isinstance(mach, (int, float, np.floating, np.integer)) \
+            or not (np.isfinite(mach) and 0.0 <= mach < 1.0):
+        raise ValueError(f"mach must be a subsonic Mach number, 0 <= mach < 1 (0: incompressible lattice), got {mach!r}")
     disk = bladed_disk(n_blades, rpm=rpm, **disk_options)
-    return CompressorRow(disk, density, inflow_speed, (lo, hi), n_modes, n_panels, modes=modes)
+    return CompressorRow(disk, density, inflow_speed, (lo, hi), n_modes, n_panels, modes=modes, mach=mach)
