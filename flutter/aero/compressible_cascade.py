@@ -71,9 +71,23 @@ form,
       = -\frac{k}{2}\,\frac{\sinh(k c_\xi t)}{\cosh(k c_\xi t) - \cos(\sigma + k s_\xi t)}.  \tag{5}
 
 The mode sums of (3) converge exponentially, :math:`|e^{ik_x X}| \approx
-e^{-2\pi |m| c_\xi\beta |X|/(t B^2)}`; each mode is summed at the offsets where it has not
-decayed below ``tol`` (a hyperbolic set of (mode, offset) pairs, so the whole kernel costs
-about as much as a few hundred modes at every offset).
+e^{-2\pi |m| c_\xi\beta |X|/(t B^2)}`, but slowly at the smallest offsets (they hold the
+:math:`-\beta/(2\pi X)` and :math:`(ik/2\pi\beta)\log|X|` singularities of Possio's kernel).
+The modes with :math:`|q| < q_a = 8 k_{max}/\rho` (rho the radius of convergence below) are
+summed exactly for each k, each at the offsets where it has not decayed below ``tol``.
+Beyond, every quantity of (2)-(4) divided by q is a function of :math:`u = k/q` alone,
+analytic for :math:`|u| < \rho = \min(1, B/M - |s_\xi|)`, so that
+
+.. math::
+    \kappa_m e^{ik_x X} = e^{iq_m g_0 X}\, e^{ik g_1 X}
+        \sum_{j,l} C_{jl}\,\Big(\frac{k}{q_m}\Big)^j (kX)^l                  \tag{7}
+
+(Taylor coefficients by FFT on a circle), and the sum over all the far modes is, order by
+order, :math:`\sum_{n} e^{iq_n g_0 X} q_n^{-j}`, a Lerch transcendent
+:math:`\Phi(z, j, a)` in closed form for the low orders (the ones that converge slowly),
+summed directly for the high ones: the tail costs no per-k work and no long mode sums. The
+series and the exact mode sums agree to about 1e-10 (tests); the kernel of a 16-k table
+costs about as much as 50 exactly summed modes.
 
 The blade is the lattice of :mod:`flutter.aero.cascade` in its pressure form, the 2-D
 doublet lattice (Albano & Rodden 1969): lumped lifts :math:`\ell_l` at the quarter points
@@ -104,13 +118,18 @@ fraction of the mode spacing.
 
 **What the model gives there**: at and near a resonance the loads are finite and continuous
 in k and sigma; at the cut-on point they have a square-root branch point (infinite slope),
-because gamma is the square root of a function that changes sign there. The blade loading
-becomes orthogonal to the resonant mode (its lumped lifts satisfy
-:math:`\sum_l \ell_l e^{-ik_x^0\xi_l} = O(\gamma)`), so the pressure amplitude of that
-mode stays finite, and it carries no energy axially (its axial group velocity is zero).
-The value at the exact cut-on point is the common limit from both sides; no NaN or
-infinity is returned. This is linear inviscid theory: a real blade row's acoustic
-response there is limited by nonlinearity, viscosity and the finite duct.
+because gamma is the square root of a function that changes sign there,
+:math:`C \approx C_r + A\sqrt{|\delta|}` on each side of it, and A can be large: the loads
+change by O(1) within :math:`\delta k` or :math:`\delta\sigma` of 1e-4-1e-3, and the
+damping against sigma shows the narrow spikes and notches of the classical compressible
+cascade curves (``studies/compressible_cascade.py``; the plunge damping dips to nearly
+zero exactly at some resonances). The blade loading becomes orthogonal to the resonant
+mode (its lumped lifts satisfy :math:`\sum_l \ell_l e^{-ik_x^0\xi_l} = O(\gamma)`), so the
+pressure amplitude of that mode stays finite, and it carries no energy axially (its axial
+group velocity is zero). The value at the exact cut-on point is the common limit from both
+sides; no NaN or infinity is returned. This is linear inviscid theory: a real blade row's
+acoustic response there is limited by nonlinearity, viscosity and the finite duct. For
+rational fits such tables are hard: the cusps lie on the imaginary axis of s.
 
 The in-phase case (sigma = 0, mode m = 0) is a plane wave, cut on at every k > 0; its
 amplitude is finite (:math:`k_y \propto k`) and its k -> 0+ limit is what the tables store
@@ -127,7 +146,10 @@ Limits (tests/test_compressible_cascade.py)
   independent real-space solution and against panelaero's doublet-lattice method. In
   compressible flow the approach is not uniform: the neighbours' acoustic field decays
   like :math:`r^{-1/2}`, the duct modes crowd as t grows and resonances fill the sigma axis,
-  so the interference at a fixed sigma falls off only like :math:`(M k t/\beta)^{-1/2}`.
+  so the interference at a fixed sigma falls off only like :math:`(M k t/\beta)^{-1/2}`
+  (5e-2 at s/c = 80, M = k = 0.5, and not monotonically). The mean over sigma, the
+  reference blade's load with the other blades at rest, tends to the isolated plate like
+  1/gap (the neighbours only reflect): within 1e-2 at s/c = 20 for k <= 1.
 
 References
 ----------

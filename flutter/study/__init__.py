@@ -64,17 +64,24 @@ BLADE_MODE_NAMES = ("1F", "2F", "1T")
 BLADE_MODES = (0, 2, 3)
 
 
-def compressor_row_cases(phase_numbers=(0, 1)):
+def compressor_row_cases(phase_numbers=(0, 1), mach=0.0):
     """The built-in 22-blade compressor row, one case per phase number (like the paper's Case 2).
 
     The blade's first two bending modes and first torsion mode per phase number
     (:data:`BLADE_MODES`), cascade strip tables at the case's default reduced frequencies,
     flutter diagrams over the case's speed range and the time response at the nominal
     inflow speed (166 m/s).
+
+    ``mach`` is the Mach number of the strip cascades (:func:`flutter.cases.compressor_row`).
+    The main job keeps 0 (the incompressible lattice) for now: at the paper's 0.5 the strips'
+    duct modes cut on inside the table's k range (phase number 1: mode 0 at k = 0.13-0.30
+    forward and 0.35-0.70 backward, modes +-1 from k = 2.9), and the square-root cusps they
+    put on the imaginary axis defeat the real-pole fits (two-sided MS-NLS with 8 poles: J = 1.1
+    instead of < 1e-2, in minutes): see ``studies/compressible_cascade.py``.
     """
     from ..cases import compressor_row
 
-    row = compressor_row(modes=BLADE_MODES)
+    row = compressor_row(modes=BLADE_MODES, mach=mach)
     span = row.geometry.span_stations
     annulus = np.pi * (span[-1] ** 2 - span[0] ** 2)  # m^2, axial inflow through the blade row
     cases = []
@@ -105,7 +112,7 @@ def compressor_row_cases(phase_numbers=(0, 1)):
                 f"{'real' if n in (0, row.n_blades / 2) else 'complex'} modes). Retained: the blade's first two "
                 f"bending modes and first torsion mode, {', '.join(f'{x} {fx:.1f} Hz' for x, fx in zip(names, f))} "
                 f"in vacuo (sector modes {sector}). Flat-plate cascade strip aerodynamics "
-                f"(incompressible), density {row.density:.4g} kg/m^3, reference chord {row.reference_length:.4g} m, "
+                f"({'incompressible' if mach == 0 else f'compressible, Mach number {mach:g}'}), density {row.density:.4g} kg/m^3, reference chord {row.reference_length:.4g} m, "
                 f"nominal inflow {row.nominal_speed:g} m/s (mass flow {row.density * annulus * row.nominal_speed:.0f} kg/s "
                 f"through the {annulus:.3g} m^2 annulus)."
             ),
