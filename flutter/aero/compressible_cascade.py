@@ -172,7 +172,7 @@ Examples
 >>> cas.coefficients([0.0, 0.5], [0.0, np.pi / 2]).shape
 (2, 2, 2, 2)
 >>> k_cut = cas.cut_on_frequency(np.pi / 2, 0)       # first duct mode of sigma = 90 deg
->>> bool(cas.duct_modes(k_cut * 1.01, np.pi / 2).cut_on[0, 0])
+>>> bool(cas.duct_modes(k_cut * 1.01, np.pi / 2, modes=[0]).cut_on[0, 0])
 True
 """
 
