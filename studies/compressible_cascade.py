@@ -10,9 +10,9 @@ Three parts (``--part damping|poles|bench|all``):
    resonance angles (closed form) marked. Figure ``damping.png`` and ``damping.csv``.
 2. **poles**: automatic pole selection (:func:`rfa.select_poles`) with every formulation of
    the registry (:func:`rfa.formulations`) on the 2x2 section table q = [h/b, alpha] of a
-   compressible cascade whose first duct mode cuts on inside the table's k range, and on the
-   same cascade at a phase angle with no cut-on below k_max (the reference). ``poles.csv``,
-   ``poles.png`` (J against states).
+   compressible cascade whose first duct mode cuts on inside the table's k range, on the
+   same cascade at a phase angle with no cut-on below k_max (the reference), and on the
+   incompressible one (M = 0). ``poles.csv``, ``poles.png`` (J against states).
 3. **bench**: time of a 16 k x 22 sigma table at M = 0.5 (the compressor row's grid: 22 blades,
    k = omega b / U from 0 to 2.3) against the incompressible lattice on the same grid, and the
    same table with every duct mode summed exactly for each k (what the series in k/q and the
@@ -149,13 +149,15 @@ def part_poles(out, *, max_states=8, tol=1e-3, mach=0.5, k_max=2.0, n_k=24):
     if first_ref <= k_max:
         raise ValueError(f"no phase angle of this cascade is free of cut-on up to k_max = {k_max}")
     k = np.linspace(0.0, k_max, n_k)
-    tables = {"near resonance": section_table(mach, sig_res, k), "reference": section_table(mach, sig_ref, k)}
+    tables = {"near resonance": section_table(mach, sig_res, k), "reference": section_table(mach, sig_ref, k),
+              "M = 0": section_table(0.0, sig_res, k)}
     print(f"\nPole selection, cascade section s/c = {GAP_CHORD}, stagger {STAGGER_DEG} deg, M = {mach}, "
           f"{n_k} k in [0, {k_max}]")
     print(f"  near resonance: sigma = {np.degrees(sig_res):.2f} deg, duct mode 0 cuts on at k = {k_cut:.4f}")
     print(f"  reference:      sigma = {np.degrees(sig_ref):.2f} deg, first cut-on at k = {first_ref:.3f} > k_max")
+    print(f"  M = 0:          sigma = {np.degrees(sig_res):.2f} deg, incompressible (no duct mode cuts on)")
     rows = []
-    fig, ax = plt.subplots(1, 2, figsize=(11, 4), sharey=True)
+    fig, ax = plt.subplots(1, len(tables), figsize=(5.5 * len(tables), 4), sharey=True)
     for ia, (tname, tab) in enumerate(tables.items()):
         for name, form in rfa.formulations(available=True).items():
             t0 = time.perf_counter()
