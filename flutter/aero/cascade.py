@@ -113,6 +113,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import lu_factor, lu_solve, matmul_toeplitz, solve_toeplitz
 
+from ._checks import check_reduced_frequencies
+
 __all__ = ["FlatPlateCascade", "cascade_coefficients", "reduce_phase_angle"]
 
 log = logging.getLogger(__name__)
@@ -139,15 +141,6 @@ def reduce_phase_angle(sigma):
     # angles within rounding of a multiple of 2 pi are the in-phase case
     in_phase = np.isclose(out, 0.0, rtol=0.0, atol=1e-12) | np.isclose(out, _TWO_PI, rtol=0.0, atol=1e-12)
     return np.where(in_phase, 0.0, out)
-
-
-def _check_k(k):
-    k = np.atleast_1d(np.asarray(k, dtype=float))
-    if k.ndim != 1:
-        raise ValueError(f"k must be a scalar or 1-D array of reduced frequencies, got shape {k.shape}")
-    if not np.all(np.isfinite(k)) or np.any(k < 0):
-        raise ValueError(f"k must be finite and >= 0 (reduced frequency omega b / U), got {k.tolist()}")
-    return k
 
 
 def _check_geometry(gap_chord, stagger):
@@ -405,7 +398,7 @@ class FlatPlateCascade:
             ``[:, 0]`` for unit h/b, ``[:, 1]`` for unit pitch (this lattice only, not
             extrapolated).
         """
-        k = _check_k(k)
+        k = check_reduced_frequencies(k)
         sig = float(reduce_phase_angle(sigma))
         a = self._check_axis(pitch_axis)
         data = self._prepare(sig)
@@ -453,7 +446,7 @@ class FlatPlateCascade:
         and :math:`M/(\rho U^2 b^2) = -\sum_l \Gamma_l (x_l - a) - \tfrac{ik}{2}\sum_l \Gamma_l
         [(1 - a)^2 - (x_l - a)^2]`.
         """
-        k = _check_k(k)
+        k = check_reduced_frequencies(k)
         sig = np.atleast_1d(reduce_phase_angle(sigma))
         if sig.ndim != 1:
             raise ValueError(f"sigma must be a scalar or 1-D array, got shape {sig.shape}")

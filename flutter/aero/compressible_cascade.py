@@ -185,7 +185,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.special import bernoulli, comb, digamma, zeta
 
-from .cascade import _check_axis, _check_geometry, _check_k, _solve_toeplitz, reduce_phase_angle
+from ._checks import check_mach, check_reduced_frequencies
+from .cascade import _check_axis, _check_geometry, _solve_toeplitz, reduce_phase_angle
 
 __all__ = ["CompressibleCascade", "CascadeTable", "DuctModes", "compressible_cascade_coefficients",
            "cut_on_frequency", "cut_on_modes", "resonant_phase_angles"]
@@ -193,16 +194,6 @@ __all__ = ["CompressibleCascade", "CascadeTable", "DuctModes", "compressible_cas
 log = logging.getLogger(__name__)
 
 _TWO_PI = 2.0 * np.pi
-
-
-def _check_mach(mach):
-    try:
-        M = float(mach)
-    except (TypeError, ValueError):
-        raise ValueError(f"mach must be a number in [0, 1), got {mach!r}") from None
-    if not (np.isfinite(M) and 0.0 <= M < 1.0):
-        raise ValueError(f"mach must be a subsonic Mach number, 0 <= mach < 1, got {mach!r}")
-    return M
 
 
 def cut_on_frequency(sigma, m, gap_chord, stagger, mach):
@@ -232,7 +223,7 @@ def cut_on_frequency(sigma, m, gap_chord, stagger, mach):
     True
     """
     s_c, xi = _check_geometry(gap_chord, stagger)
-    M = _check_mach(mach)
+    M = check_mach(mach, "the compressible cascade")
     t = 2.0 * s_c
     q = (reduce_phase_angle(sigma) + _TWO_PI * np.asarray(m)) / t
     B = math.sqrt(1.0 - (M * math.cos(xi)) ** 2)
@@ -265,8 +256,8 @@ def cut_on_modes(k, sigma, gap_chord, stagger, mach):
     [-1, 0]
     """
     s_c, xi = _check_geometry(gap_chord, stagger)
-    M = _check_mach(mach)
-    k = float(_check_k(k)[0])
+    M = check_mach(mach, "the compressible cascade")
+    k = float(check_reduced_frequencies(k)[0])
     sig = float(reduce_phase_angle(sigma))
     if M == 0.0 or k == 0.0:
         return np.zeros(0, dtype=int)
@@ -306,8 +297,8 @@ def resonant_phase_angles(k, gap_chord, stagger, mach):
     True
     """
     s_c, xi = _check_geometry(gap_chord, stagger)
-    M = _check_mach(mach)
-    k = _check_k(k)
+    M = check_mach(mach, "the compressible cascade")
+    k = check_reduced_frequencies(k)
     t = 2.0 * s_c
     out = []
     if M == 0.0:
@@ -516,7 +507,7 @@ class CompressibleCascade:
 
     def __init__(self, gap_chord, stagger, mach, *, n_panels=200, extrapolate=True, tol=1e-10, resonance_width=0.5):
         s_c, xi = _check_geometry(gap_chord, stagger)
-        M = _check_mach(mach)
+        M = check_mach(mach, "the compressible cascade")
         if isinstance(n_panels, bool) or int(n_panels) != n_panels or n_panels < 2:
             raise ValueError(f"n_panels must be an integer >= 2, got {n_panels!r}")
         if not (0 < tol < 1e-3):
@@ -604,7 +595,7 @@ class CompressibleCascade:
         -------
         DuctModes
         """
-        k = _check_k(k)
+        k = check_reduced_frequencies(k)
         sig = float(reduce_phase_angle(sigma))
         m = np.arange(-3, 4) if modes is None else np.atleast_1d(np.asarray(modes))
         if m.ndim != 1 or not np.all(m == np.round(m)):
@@ -885,7 +876,7 @@ class CompressibleCascade:
         ndarray, complex, shape (nk, 2, n_panels)
             ``[:, 0]`` for unit h/b, ``[:, 1]`` for unit pitch, at :attr:`x_load`.
         """
-        k = _check_k(k)
+        k = check_reduced_frequencies(k)
         sig = float(reduce_phase_angle(sigma))
         a = _check_axis(pitch_axis)
         return self._loads(k, sig, a)
@@ -939,7 +930,7 @@ class CompressibleCascade:
             ``[[C_Lh, C_Lalpha], [C_Mh, C_Malpha]]``, as :meth:`FlatPlateCascade.coefficients
             <flutter.aero.cascade.FlatPlateCascade.coefficients>`.
         """
-        k = _check_k(k)
+        k = check_reduced_frequencies(k)
         sig = np.atleast_1d(reduce_phase_angle(sigma))
         if sig.ndim != 1:
             raise ValueError(f"sigma must be a scalar or 1-D array, got shape {sig.shape}")
@@ -959,7 +950,7 @@ class CompressibleCascade:
 
     def table(self, k, sigma, pitch_axis=0.0):
         """Coefficients with the acoustic-resonance data of the grid (:class:`CascadeTable`)."""
-        k = _check_k(k)
+        k = check_reduced_frequencies(k)
         sig_in = np.atleast_1d(np.asarray(sigma, dtype=float))
         C = self.coefficients(k, sig_in, pitch_axis)
         N = self._n_cut_on_bound(k)

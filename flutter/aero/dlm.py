@@ -95,6 +95,8 @@ import scipy.linalg as sla
 from rfa import GAFTable
 from rfa.checks import positive
 
+from ._checks import check_mach, check_reduced_frequencies
+
 __all__ = ["PanelMesh", "planform", "DoubletLattice", "downwash", "gaf_table"]
 
 log = logging.getLogger("flutter.aero.dlm")
@@ -447,7 +449,7 @@ class DoubletLattice:
 
     def steady_matrix(self, mach):
         r"""The VLM downwash matrix :math:`A_{jj}(M)`, reduced by the symmetry (real, (n, n)), cached per Mach."""
-        key = _check_mach(mach)
+        key = check_mach(mach, "the doublet lattice")
         if key not in self._steady:
             _, VLM = _panelaero()
             Ajj = self._influence(lambda grid: VLM.calc_Ajj(aerogrid=grid, Ma=key)[0])
@@ -462,7 +464,7 @@ class DoubletLattice:
 
     def downwash_matrix(self, mach, k_bar):
         r"""The downwash matrix :math:`A_{jj}(M, \bar k)` (VLM + DLM increment), reduced by the symmetry: (n, n)."""
-        mach = _check_mach(mach)
+        mach = check_mach(mach, "the doublet lattice")
         kb = float(k_bar)
         steady = self.steady_matrix(mach)
         if kb == 0:
@@ -504,7 +506,7 @@ class DoubletLattice:
         -------
         ndarray, complex, shape (nk, n, m)
         """
-        kb = _check_k("k_bar", k_bar)
+        kb = check_reduced_frequencies(k_bar, "k_bar")
         w = np.asarray(w)
         n = self.n_panels
         if w.ndim == 2:
@@ -543,10 +545,10 @@ class DoubletLattice:
             Shape (nk, m, m), reference length c.
         """
         c = positive("reference_length", reference_length)
-        k = _check_k("k", k)
+        k = check_reduced_frequencies(k)
         if np.any(np.diff(k) <= 0):
             raise ValueError(f"k must be strictly increasing, got {k.tolist()}")
-        mach = _check_mach(mach)
+        mach = check_mach(mach, "the doublet lattice")
         n = self.n_panels
         h = _modal("displacement", displacement, n)
         d = _modal("slope", slope, n)
@@ -561,23 +563,6 @@ class DoubletLattice:
                 "symmetry": self.symmetry, "n_panels": int(n), "reference_length": c}
         info.update(meta or {})
         return GAFTable(k, A, reference_length=c, labels=labels, meta=info)
-
-
-def _check_mach(mach):
-    try:
-        M = float(mach)
-    except (TypeError, ValueError):
-        raise ValueError(f"mach must be a number in [0, 1), got {mach!r}") from None
-    if not (np.isfinite(M) and 0.0 <= M < 1.0):
-        raise ValueError(f"mach must be in [0, 1) (subsonic doublet lattice), got {mach!r}")
-    return M
-
-
-def _check_k(name, k):
-    k = np.atleast_1d(np.asarray(k, dtype=float))
-    if k.ndim != 1 or k.size == 0 or not np.all(np.isfinite(k)) or np.any(k < 0):
-        raise ValueError(f"{name} must be a non-empty 1-D array of finite values >= 0, got {k!r}")
-    return k
 
 
 def _modal(name, value, n):

@@ -75,6 +75,27 @@ def _lines(path):
     return path.read_bytes().decode("latin-1").splitlines()
 
 
+def _body(path):
+    """(index, line, subcase) of every line of an f06 outside its page headers.
+
+    A page starts with a line whose carriage control is '1' and that names the PAGE; the two
+    lines after it are the page's title lines, one of which ends with 'SUBCASE n' (the subcase
+    in force for the page's body until the next page says otherwise).
+    """
+    sub, skip = None, 0
+    for n, line in enumerate(_lines(path)):
+        if _page_header(line):
+            skip = 2
+            continue
+        if skip:
+            skip -= 1
+            m = _SUBCASE.search(line)
+            if m:
+                sub = int(m.group(1))
+            continue
+        yield n, line, sub
+
+
 # ---------------------------------------------------------------------------------- eigenvalues
 def read_f06_eigenvalues(path, *, reference_length, density, subcase=None):
     r"""An aeroelastic system from the REAL EIGENVALUES table of an ``.f06`` file.
@@ -123,19 +144,9 @@ def read_f06_eigenvalues(path, *, reference_length, density, subcase=None):
     >>> flutter.io.read_f06_eigenvalues(path, reference_length=1.0, density=1.2).in_vacuo_frequencies()
     array([0., 2.])
     """
-    lines = _lines(path)
     tables = []  # (subcase, first line, rows)
-    current, sub, skip = None, None, 0
-    for n, line in enumerate(lines):
-        if _page_header(line):
-            skip = 2
-            continue
-        if skip:
-            skip -= 1
-            m = _SUBCASE.search(line)
-            if m:
-                sub = int(m.group(1))
-            continue
+    current = None
+    for n, line, sub in _body(path):
         if "R E A L   E I G E N V A L U E S" in line:
             if current is None or (current[0] != sub):
                 current = [sub, n + 1, []]
@@ -282,19 +293,9 @@ def read_f06_flutter(path):
     >>> [s.point for s in flutter.io.read_f06_flutter(path)]
     [1, 2]
     """
-    lines = _lines(path)
     summaries = []  # dicts being filled
-    sub, skip, in_summary, current, columns = None, 0, False, None, 0
-    for n, line in enumerate(lines):
-        if _page_header(line):
-            skip = 2
-            continue
-        if skip:
-            skip -= 1
-            m = _SUBCASE.search(line)
-            if m:
-                sub = int(m.group(1))
-            continue
+    in_summary, current, columns = False, None, 0
+    for n, line, sub in _body(path):
         if "FLUTTER  SUMMARY" in line or "F L U T T E R   S U M M A R Y" in line:
             in_summary, heading = True, n + 1
             continue
