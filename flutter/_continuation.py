@@ -25,11 +25,21 @@ done here, once, by :func:`sweep`. A solver is a *speed problem*: an object with
     whether the solver's assumptions hold at each root (p-k: the reduced frequency lies in
     the table);
 ``modes(X) -> (nV, m, n)``
-    the generalized-coordinate part of the stored vectors.
+    the generalized-coordinate part of the stored vectors;
+``predicted_size`` (optional, int)
+    how many leading entries of the stored vectors vary smoothly with the speed (p-k and
+    the fixed point: the state vector [q; pq]); those are predicted like the eigenvalues
+    (below), the rest of a vector is taken from the nearest solved speed. Without it the
+    vectors of the nearest solved speed are the references.
 
 Continuation (Tran et al. 2003, Eq. 47 and Appendix B): the first speed starts from
-``start``, the second from the first, later speeds from a linear extrapolation of the two
-previous ones. To save time, the sequential continuation runs on every ``STRIDE``-th speed
+``start``, the second from the first, the third from a linear extrapolation of the first
+two, later speeds from the quadratic through the three previous ones, and so are the
+leading ``predicted_size`` entries of the vectors (after aligning their phases, which are
+arbitrary). A Newton step started from both converges
+quadratically; started from the previous speed's vector it converges only linearly, its
+error after one step being about the product of the vector's and the eigenvalue's errors.
+To save time, the sequential continuation runs on every ``STRIDE``-th speed
 only; the speeds in between are then solved all together (one stacked call) from a cubic
 interpolation of the continued speeds, and every interval holding a doubtful root (not
 converged, farther from its prediction than the interval's change allows, or nearer to
@@ -51,12 +61,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Roots", "Sweep", "sweep", "step", "Refiner", "jumps", "flag_duplicates", "STRIDE"]
+__all__ = ["Roots", "Sweep", "sweep", "step", "predict_vectors", "Refiner", "jumps", "flag_duplicates", "STRIDE"]
 
 log = logging.getLogger("flutter.continuation")
 
 #: every STRIDE-th speed is continued sequentially; the speeds in between are solved together
-STRIDE = 8
+STRIDE = 4
 #: speed problems solved in chunks of about this many matrix entries (memory-bound beyond)
 CHUNK_ENTRIES = 1 << 22
 
@@ -125,11 +135,44 @@ def _solve_rows(problem, V, branches, pred, xref):
                  doubt)
 
 
-def step(problem, Va, Pa, Xa, Vb, pred, depth=0):
+def predict_vectors(problem, W, Xn, ref):
+    """Vectors predicted at new speeds from those of solved speeds (see the module notes).
+
+    Parameters
+    ----------
+    problem : speed problem
+    W : ndarray, shape (nq, nn)
+        Interpolation or extrapolation weights of the ``nn`` solved speeds for ``nq`` new ones.
+    Xn : ndarray, shape (nn, n, d)
+        Vectors of the branches at the solved speeds.
+    ref : int
+        The solved speed (index into ``Xn``) whose vectors give the phase and the entries
+        beyond ``problem.predicted_size``.
+
+    Returns
+    -------
+    ndarray, shape (nq, n, d)
+        The predicted part unit-normalised.
+    """
+    size = getattr(problem, "predicted_size", 0)
+    out = np.repeat(Xn[ref][None], W.shape[0], axis=0)
+    if size and Xn.shape[0] > 1:
+        part = Xn[:, :, :size]
+        phase = np.einsum("bd,nbd->nb", part[ref].conj(), part)
+        part = part * np.exp(-1j * np.angle(phase))[:, :, None]  # each solved vector in phase with the reference
+        pred = np.einsum("qn,nbd->qbd", W, part)
+        norm = np.linalg.norm(pred, axis=2, keepdims=True)
+        ok = norm[..., 0] > 0.5  # vectors that turned too much to be predicted keep the reference
+        out[:, :, :size] = np.where(ok[..., None], pred / np.where(norm > 0, norm, 1.0), out[:, :, :size])
+    return out
+
+
+def step(problem, Va, Pa, Xa, Vb, pred, depth=0, xpred=None):
     """Roots of all branches at speed ``Vb`` continued from the solved speed ``Va``.
 
     A step whose judged roots are doubtful is halved, up to ``problem.max_bisections``
-    times (the intermediate speed is solved to carry the continuation only).
+    times (the intermediate speed is solved to carry the continuation only). ``xpred``
+    (n, d): the predicted vectors at ``Vb`` (default ``Xa``) that the solve starts from.
 
     Returns
     -------
@@ -138,7 +181,7 @@ def step(problem, Va, Pa, Xa, Vb, pred, depth=0):
     """
     nb = problem.n_branches
     rows = np.arange(nb)
-    r = _solve_rows(problem, np.full(nb, float(Vb)), rows, pred, Xa)
+    r = _solve_rows(problem, np.full(nb, float(Vb)), rows, pred, Xa if xpred is None else xpred)
     doubt = np.zeros(nb, bool) if r.doubt is None else r.doubt.copy()
     if (doubt & problem.judged).any() and depth < problem.max_bisections:
         Vm = 0.5 * (Va + Vb)
@@ -200,12 +243,15 @@ def sweep(problem, V, *, stride=STRIDE):
                 continue
             b = chain[n - 1]
             if n == 1:
-                pred = P[b]
+                pred, xpred = P[b], X[b]
             else:
                 a = chain[n - 2]
-                pred = P[b] + (V[i] - V[b]) / (V[b] - V[a]) * (P[b] - P[a])
+                nodes = [b, a] if n == 2 else [b, a, chain[n - 3]]
+                Wx = _cubic_weights(V[i:i + 1], V[nodes])
+                pred = (Wx @ P[nodes])[0]
+                xpred = predict_vectors(problem, Wx, X[nodes], 0)[0]
             if i - b > 1:  # a step over skipped speeds: redo speed by speed if it looks wrong
-                r = step(problem, V[b], P[b], X[b], V[i], pred, depth=problem.max_bisections)
+                r = step(problem, V[b], P[b], X[b], V[i], pred, depth=problem.max_bisections, xpred=xpred)
                 far = np.abs(r.p - pred) > 0.25 * np.abs(P[b]) + (4 * np.abs(P[b] - P[chain[n - 2]]) if n >= 2 else 0)
                 bad = (far | ~r.converged | r.doubt) & judged
                 if bad.any():
@@ -213,7 +259,7 @@ def sweep(problem, V, *, stride=STRIDE):
                     march(list(range(b, i + 1)), 1)
                     continue
             else:
-                r = step(problem, V[b], P[b], X[b], V[i], pred)
+                r = step(problem, V[b], P[b], X[b], V[i], pred, xpred=xpred)
             record(i, r)
             log.debug("V = %g: p = %s, iterations %s", V[i], r.p, r.iterations)
 
@@ -231,7 +277,7 @@ def _between(problem, V, coarse, intervals, P, X, its, conv, march, record):
     nb = problem.n_branches
     branches = np.arange(nb)
     cpos = {c: n for n, c in enumerate(coarse)}
-    rows_i, lo_i, pred_rows = [], [], []
+    rows_i, lo_i, pred_rows, xpred_rows = [], [], [], []
     for lo, hi in intervals:
         inner = np.arange(lo + 1, hi)
         n = cpos[lo]
@@ -239,6 +285,7 @@ def _between(problem, V, coarse, intervals, P, X, its, conv, march, record):
         Vn = V[nodes]
         W = _cubic_weights(V[inner], Vn)
         pred_rows.append(W @ P[nodes])
+        xpred_rows.append(predict_vectors(problem, W, X[nodes], nodes.index(lo)))
         rows_i.append(inner)
         lo_i.append(np.full(inner.size, lo))
     rows_i, lo_i = np.concatenate(rows_i), np.concatenate(lo_i)
@@ -246,7 +293,7 @@ def _between(problem, V, coarse, intervals, P, X, its, conv, march, record):
     pred = np.concatenate(pred_rows)
     nr = rows_i.size
     r = _solve_rows(problem, np.repeat(V[rows_i], nb), np.tile(branches, nr), pred.ravel(),
-                    X[lo_i].reshape(nr * nb, -1))
+                    np.concatenate(xpred_rows).reshape(nr * nb, -1))
     p = r.p.reshape(nr, nb)
     P[rows_i], X[rows_i], its[rows_i] = p, r.x.reshape(nr, nb, -1), r.iterations.reshape(nr, nb)
     cv = r.converged.reshape(nr, nb)

@@ -62,6 +62,8 @@ log = logging.getLogger("flutter.pk")
 LOCAL_MIN_SIZE = 16
 #: Newton steps per root before the full method takes over
 _LOCAL_STEPS = 8
+#: relative step in k of the forward differences of the tables (the Newton step's dT/dk)
+_SLOPE_STEP = 1e-6
 
 
 def _check_table(system, table, name):
@@ -122,6 +124,7 @@ class _DoubleScanning:
         self.p0, self.q0 = p0, q0
         self.eye = np.eye(m)
         self.row_size = 6 * m * m
+        self.predicted_size = 2 * m
         self.local = 2 * m >= LOCAL_MIN_SIZE
         diag = [np.diag(np.diag(X)) for X in (system.K, system.C, system.M)]
         self.diagonal = all(np.array_equal(X, D) for X, D in zip((system.K, system.C, system.M), diag))
@@ -172,7 +175,13 @@ class _DoubleScanning:
         if not self.local:
             p, x2, its, conv = self._solve_full(V, branches, pred, xref[:, :2 * self.m])
             return _roots(self, p, x2, its, conv, None, None)
-        p, x2, y, qy, its, conv, doubt = self._solve_local(V, branches, pred, xref)
+        # rows in the order of their reduced frequencies: the table is then read piece by piece
+        V = np.broadcast_to(np.asarray(V, dtype=float), branches.shape)
+        order = np.argsort(self.reduced_frequency(V, pred, self.direction[branches]), kind="stable")
+        back = np.empty_like(order)
+        back[order] = np.arange(order.size)
+        p, x2, y, qy, its, conv, doubt = (out[back] for out in self._solve_local(
+            V[order], branches[order], pred[order], xref[order]))
         if doubt.any():
             log.debug("%d root(s) re-solved with the full eigen-decomposition", doubt.sum())
             sub = np.flatnonzero(doubt)
@@ -242,45 +251,25 @@ class _DoubleScanning:
         return p, x, its, conv
 
     # ------------------------------------------------------------------ local method
-    def _tables_at(self, V, p, direction, with_slope):
-        """k of the roots, F(k), G(k) and, with ``with_slope``, their derivatives in k.
-
-        The derivative is a difference with the row nearest in k when it lies within 2 %
-        (F and G depend on k only, whatever the row's speed or branch), else a forward
-        difference with one more table point; it only sets the Newton step (the residual
-        and the error estimate use the tables at the root's own k).
-        """
+    def _tables_at(self, V, p, direction):
+        """k of the roots and the tables F(k), G(k) there."""
         k = self.reduced_frequency(V, p, direction)
         F, G = self.parts(k)
-        if not with_slope:
-            return k, F, G, None, None
-        # slope from the nearest other row in k (F and G depend on k only, whatever the speed or branch)
-        n = k.size
-        order = np.argsort(k, kind="stable")
-        ks = k[order]
-        gap = np.diff(ks)
-        left = np.r_[np.inf, gap]  # distance to the previous row in k order
-        right = np.r_[gap, np.inf]
-        take_left = left <= right
-        dist = np.where(take_left, left, right)
-        other = np.where(take_left, np.r_[order[:1], order[:-1]], np.r_[order[1:], order[-1:]])
-        usable = (dist > 1e-9 * np.maximum(ks, self.k_floor)) & (dist <= 0.02 * ks) & (ks > 0)
-        dF = np.empty_like(F)
-        dG = np.empty_like(G)
-        rows, nb = order[usable], other[usable]
-        if rows.size:
-            dk = (k[nb] - k[rows])[:, None, None]
-            dF[rows] = (F[nb] - F[rows]) / dk
-            dG[rows] = (G[nb] - G[rows]) / dk
-        real = order[~usable & (ks == 0)]
-        dF[real], dG[real] = 0.0, 0.0
-        rest = order[~usable & (ks > 0)]
-        if rest.size:
-            h = 1e-6 * np.maximum(k[rest], self.k_floor)
-            Fh, Gh = self.parts(k[rest] + h)
-            dF[rest] = (Fh - F[rest]) / h[:, None, None]
-            dG[rest] = (Gh - G[rest]) / h[:, None, None]
-        return k, F, G, dF, dG
+        return k, F, G
+
+    def _slope_term(self, V, p, direction, k, q, Fq, Gq):
+        r"""b = (dk/dIm p)(dT/dk) q, zero for real roots; ``Fq``, ``Gq``: F(k) q, G(k) q.
+
+        dT/dk q is a forward difference of the tables (step ``_SLOPE_STEP`` k) times q. It
+        only enters the Newton step and the error estimate (the residual uses the tables at
+        the root's own k).
+        """
+        h = _SLOPE_STEP * np.maximum(k, self.k_floor)
+        Fh, Gh = self.parts(k + h)
+        qd = 0.5 * self.rho * V**2
+        cv = self.c / V
+        coef = np.where(k > 0, direction * cv * qd / h, 0.0)[:, None]
+        return coef * ((_rmatvec(Fh, q) - Fq) + (p * cv)[:, None] * (_rmatvec(Gh, q) - Gq))
 
     def _static_part(self, p):
         """K + pC + p^2 M for each root: (n, m, m), or its diagonal (n, m) when K, C, M are diagonal."""
@@ -303,22 +292,17 @@ class _DoubleScanning:
             T += S
         return T
 
-    def _products(self, V, p, q, F, G):
-        """T(p) q and T'(p) q (holomorphic derivative C* + 2pM) from matrix-vector products only."""
+    def _products(self, V, p, q, Fq, Gq):
+        """Tq and T'q (T' = C* + 2pM, the holomorphic derivative) from F q and G q."""
         qd = 0.5 * self.rho * V**2
         cv = self.c / V
-        Fq, Gq = _rmatvec(F, q), _rmatvec(G, q)
-        Kq, Cq, Mq = q @ self.K.T, q @ self.C.T, q @ self.M.T
+        if self.diagonal:
+            Kq, Cq, Mq = q * self.Kd, q * self.Cd, q * self.Md
+        else:
+            Kq, Cq, Mq = q @ self.K.T, q @ self.C.T, q @ self.M.T
         s = p[:, None]
         Ckq = Cq + (qd * cv)[:, None] * Gq
         return Kq + qd[:, None] * Fq + s * Ckq + (s * s) * Mq, Ckq + 2.0 * s * Mq
-
-    def _slope_term(self, V, p, direction, k, q, dF, dG):
-        """(dk/dIm p) (dT/dk) q; zero for real roots."""
-        qd = 0.5 * self.rho * V**2
-        cv = self.c / V
-        b = (direction * cv * qd)[:, None] * (_rmatvec(dF, q) + (p * cv)[:, None] * _rmatvec(dG, q))
-        return np.where((k > 0)[:, None], b, 0.0)
 
     def _correction(self, w0, w1, w2, real):
         """(alpha, beta) real with w0 + alpha w1 + beta w2 = 0, as alpha + i beta; real roots: dp = -w0/w1."""
@@ -328,6 +312,11 @@ class _DoubleScanning:
             beta = (-w1.real * w0.imag + w0.real * w1.imag) / det
             dp_real = -w0 / w1
         return np.where(real, dp_real, alpha + 1j * beta)
+
+    def _estimate(self, y, r, a, b, real):
+        """First-order error of p from the residual r = Tq and a left vector y (the Newton correction projected on y)."""
+        yc = y.conj()
+        return self._correction(*(np.einsum("bi,bi->b", yc, v) for v in (r, a, 1j * a + b)), real)
 
     def _solve_local(self, V, branches, pred, xref):
         """Newton's method on T(p, k(p)) q = 0, u^H q = 1 (rows independent); see the module notes."""
@@ -344,16 +333,26 @@ class _DoubleScanning:
         its = np.zeros(n, dtype=int)
         conv = np.zeros(n, dtype=bool)
         fail = np.zeros(n, dtype=bool)
-        floor = self.k_floor * V / self.c
-        k, F, G, dF, dG = self._tables_at(V, p, direction, True)
+        ref = np.maximum(np.abs(p), self.k_floor * V / self.c)
+        k, F, G = self._tables_at(V, p, direction)
+        Fq, Gq = _rmatvec(F, q), _rmatvec(G, q)
+        r, a = self._products(V, p, q, Fq, Gq)
+        b = self._slope_term(V, p, direction, k, q, Fq, Gq)
+        # a prediction whose estimated error already meets the tolerance is the root (no LU)
+        with np.errstate(invalid="ignore"):
+            done = fresh & (np.abs(self._estimate(y, r, a, b, k == 0.0)) <= self.tol * ref)
+        conv[done] = True
+        act = np.flatnonzero(~done)
+        if done.any():
+            F, G, r, a, b = (X[act] for X in (F, G, r, a, b))
         # per-iteration state of the active rows only (compressed; most rows finish after one step)
-        act = np.arange(n)
-        Va, pa, qa, ua, da, ka = V, p.copy(), q.copy(), q.copy(), direction, k
+        Va, pa, qa, da, ka, refa = V[act], p[act], q[act], direction[act], k[act], ref[act]
+        ua = qa.copy()
         for it in range(1, _LOCAL_STEPS + 1):
+            if act.size == 0:
+                break
             real = ka == 0.0
             T = self._assemble(Va, pa, F, G)
-            r, a = self._products(Va, pa, qa, F, G)
-            b = self._slope_term(Va, pa, da, ka, qa, dF, dG)
             Z = _solve(T, np.stack([r, a, 1j * a + b], axis=2), self.scale)
             w = np.einsum("bi,bij->bj", ua.conj(), Z)
             dp = self._correction(w[:, 0], w[:, 1], w[:, 2], real)
@@ -365,7 +364,7 @@ class _DoubleScanning:
             qa = np.where(bad[:, None], qa, qa + dq)
             p[act], q[act], its[act] = pa, qa, it
             # the tables at the new roots, and the error estimate of p from the residual and the left vector
-            ka, F, G, _, _ = self._tables_at(Va, pa, da, False)
+            ka, F, G = self._tables_at(Va, pa, da)
             need = ~fresh[act]
             if need.any():  # a left vector for these rows: inverse iteration from the new root
                 sub = np.flatnonzero(need)
@@ -374,21 +373,24 @@ class _DoubleScanning:
                 y[act[sub]] = unit_columns(yl, axis=-1)
                 qy[act[sub]] = unit_columns(qa[sub], axis=-1)
                 fresh[act[sub]] = True
-            ya = y[act].conj()
-            r1, a1 = self._products(Va, pa, qa, F, G)
-            yr, ya1, yb1 = (np.einsum("bi,bi->b", ya, v) for v in (r1, a1, 1j * a1 + b))
-            est = self._correction(yr, ya1, yb1, ka == 0.0)
-            ref = np.maximum(np.abs(pa), floor[act])
+            Fq, Gq = _rmatvec(F, qa), _rmatvec(G, qa)
+            r, a = self._products(Va, pa, qa, Fq, Gq)
+            # the slope term is kept from the previous step (it only shapes the Newton step and the estimate),
+            # recomputed after a large step
+            big = np.abs(dp) > 1e-3 * refa
+            if big.any():
+                b[big] = self._slope_term(Va[big], pa[big], da[big], ka[big], qa[big], Fq[big], Gq[big])
+            est = self._estimate(y[act], r, a, b, ka == 0.0)
             with np.errstate(invalid="ignore"):
-                done = ((np.abs(est) <= self.tol * ref) | (np.abs(dp) <= self.tol * ref)) & ~bad
+                done = ((np.abs(est) <= self.tol * refa) | (np.abs(dp) <= self.tol * refa)) & ~bad
             fail[act[bad]] = True
             conv[act[done]] = True
             keep = ~done & ~bad
             if not keep.any():
                 break
             act = act[keep]
-            Va, pa, qa, ua, da, ka = Va[keep], pa[keep], qa[keep], ua[keep], da[keep], ka[keep]
-            F, G, dF, dG = F[keep], G[keep], dF[keep], dG[keep]
+            Va, pa, qa, ua, da, ka, refa = Va[keep], pa[keep], qa[keep], ua[keep], da[keep], ka[keep], refa[keep]
+            F, G, r, a, b = (X[keep] for X in (F, G, r, a, b))
         x2 = unit_columns(np.concatenate([q, p[:, None] * q], axis=1), axis=-1)
         corr = np.abs(np.einsum("bd,bd->b", x2ref.conj(), x2))
         wrong_way = ~direction_mask(p[:, None], direction)[:, 0]

@@ -9,9 +9,9 @@ from functools import cached_property
 from pathlib import Path
 
 import numpy as np
-from scipy.interpolate import make_interp_spline
 
 from .checks import positive
+from ._spline import PiecewiseCubics
 from .io import atomic_write, read_npz
 
 __all__ = ["GAFTable"]
@@ -234,30 +234,14 @@ class GAFTable:
 
     @cached_property
     def _splines(self):
-        """(real part, [A''(k) - A''(0)]/k) as (spline, derivative, lo, hi) tuples; None if undefined."""
-
-        def build(x, y):
-            spline = make_interp_spline(x, y, k=min(3, x.size - 1), axis=0)
-            slope = spline.derivative() if x.size > 1 else None
-            return spline, slope, float(x[0]), float(x[-1])
-
+        """The cubic splines of A'(k) and, over k > 0, of [A''(k) - A''(0)]/k, as one :class:`PiecewiseCubics`."""
         k = self._k
         pos = k > 0
-        real = build(k, self._A.real)
-        if not pos.any():
-            return real, None
-        kp = k[pos]
-        return real, build(kp, (self._A.imag[pos] - self._steady_imag[None]) / kp[:, None, None])
-
-    @staticmethod
-    def _evaluate(parts, k):
-        """Spline inside [lo, hi]; its end cubic continued below lo; linear with the end slope above hi."""
-        spline, slope, lo, hi = parts
-        out = spline(np.minimum(k, hi))
-        above = k > hi
-        if above.any() and slope is not None:
-            out[above] += (k[above] - hi)[:, None, None] * slope(hi)[None]
-        return out
+        tables = [(k, self._A.real)]
+        if pos.any():
+            kp = k[pos]
+            tables.append((kp, (self._A.imag[pos] - self._steady_imag[None]) / kp[:, None, None]))
+        return PiecewiseCubics(tables)
 
     def interpolate_parts(self, k, *, bounds="raise"):
         """Interpolate A'(k) and A''(k)/k, the two ingredients of Eq. 42-43.
@@ -289,11 +273,10 @@ class GAFTable:
 
     def _interpolate(self, k):
         """(A', [A'' - A''(0)]/k) at checked ``k``."""
-        real_parts, imag_parts = self._splines
-        real = self._evaluate(real_parts, k)
-        if imag_parts is None:  # only k = 0 tabulated
-            return real, np.zeros_like(real)
-        return real, self._evaluate(imag_parts, k)
+        parts = self._splines(k)
+        if len(parts) == 1:  # only k = 0 tabulated
+            return parts[0], np.zeros_like(parts[0])
+        return parts[0], parts[1]
 
     def _check_query(self, k, bounds):
         k = np.atleast_1d(np.asarray(k, dtype=float))
