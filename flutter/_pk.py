@@ -64,6 +64,8 @@ LOCAL_MIN_SIZE = 16
 _LOCAL_STEPS = 8
 #: relative step in k of the forward differences of the tables (the Newton step's dT/dk)
 _SLOPE_STEP = 1e-6
+#: a root predicted within this relative error keeps the table slopes of the nearby solved root
+_SLOPE_KEEP = 1e-7
 
 
 def _check_table(system, table, name):
@@ -95,11 +97,13 @@ def _covers_zero(table):
 
 
 class _DoubleScanning:
-    """The p-k equations of one system and table(s) as a speed problem of :mod:`flutter._continuation`.
+    r"""The p-k equations of one system and table(s) as a speed problem of :mod:`flutter._continuation`.
 
-    Stored vectors (rows of ``X``), length 4m: the unit state vector [q; pq] (2m, the
-    tracking part), an approximate left eigenvector y of T (m) and the q at which y was
-    computed (m), zero when unknown.
+    Stored vectors (rows of ``X``), length 6m: the unit state vector [q; pq] (2m, the
+    tracking part), an approximate left eigenvector y of T (m), the q at which y was
+    computed (m), and the slopes :math:`F_k\hat q`, :math:`G_k\hat q` of the tables in k
+    times the unit q of the root (m each, the Newton step's k-derivative term, see
+    :meth:`_slope_term`); zero when unknown.
     """
 
     joint = False
@@ -149,7 +153,7 @@ class _DoubleScanning:
     # ------------------------------------------------------------ speed-problem protocol
     def start(self, V0):
         x2 = unit_columns(np.concatenate([self.q0, self.p0[None, :] * self.q0], axis=0), axis=0).T
-        return self.p0.copy(), np.concatenate([x2, np.zeros((x2.shape[0], 2 * self.m), complex)], axis=1)
+        return self.p0.copy(), np.concatenate([x2, np.zeros((x2.shape[0], 4 * self.m), complex)], axis=1)
 
     def modes(self, X):
         return unit_columns(np.transpose(X[:, :, :self.m], (0, 2, 1)), axis=1)
@@ -174,22 +178,22 @@ class _DoubleScanning:
         """Roots of rows (speed V[r], branch branches[r]) from predictions; see the module notes."""
         if not self.local:
             p, x2, its, conv = self._solve_full(V, branches, pred, xref[:, :2 * self.m])
-            return _roots(self, p, x2, its, conv, None, None)
+            return _roots(self, p, x2, its, conv, None, None, None)
         # rows in the order of their reduced frequencies: the table is then read piece by piece
         V = np.broadcast_to(np.asarray(V, dtype=float), branches.shape)
         order = np.argsort(self.reduced_frequency(V, pred, self.direction[branches]), kind="stable")
         back = np.empty_like(order)
         back[order] = np.arange(order.size)
-        p, x2, y, qy, its, conv, doubt = (out[back] for out in self._solve_local(
+        p, x2, y, qy, slope, its, conv, doubt = (out[back] for out in self._solve_local(
             V[order], branches[order], pred[order], xref[order]))
         if doubt.any():
             log.debug("%d root(s) re-solved with the full eigen-decomposition", doubt.sum())
             sub = np.flatnonzero(doubt)
             ps, xs, its_s, conv[sub] = self._solve_full(V[sub], branches[sub], pred[sub], xref[sub, :2 * self.m])
             p[sub], x2[sub] = ps, xs
-            y[sub], qy[sub] = 0.0, 0.0
+            y[sub], qy[sub], slope[sub] = 0.0, 0.0, 0.0
             its[sub] += its_s
-        return _roots(self, p, x2, its, conv, y, qy)
+        return _roots(self, p, x2, its, conv, y, qy, slope)
 
     # ------------------------------------------------------------------- full method
     def matrices(self, V, k):
@@ -257,19 +261,25 @@ class _DoubleScanning:
         F, G = self.parts(k)
         return k, F, G
 
-    def _slope_term(self, V, p, direction, k, q, Fq, Gq):
-        r"""b = (dk/dIm p)(dT/dk) q, zero for real roots; ``Fq``, ``Gq``: F(k) q, G(k) q.
-
-        dT/dk q is a forward difference of the tables (step ``_SLOPE_STEP`` k) times q. It
-        only enters the Newton step and the error estimate (the residual uses the tables at
-        the root's own k).
-        """
+    def _table_slopes(self, k, q, Fq, Gq):
+        """F_k q and G_k q, (n, m) each: forward differences of the tables in k (step ``_SLOPE_STEP`` k)."""
         h = _SLOPE_STEP * np.maximum(k, self.k_floor)
         Fh, Gh = self.parts(k + h)
+        return (_rmatvec(Fh, q) - Fq) / h[:, None], (_rmatvec(Gh, q) - Gq) / h[:, None]
+
+    def _slope_term(self, V, p, direction, k, dFq, dGq):
+        r"""b = (dk/dIm p)(dT/dk) q from the table slopes ``dFq`` = F_k q, ``dGq`` = G_k q; zero for real roots.
+
+        With :math:`k = \pm\operatorname{Im}p\,c/V`, :math:`b = \pm (c/V) q_d (F_k + p (c/V) G_k) q`.
+        It only enters the Newton step and the error estimate (the residual uses the tables
+        at the root's own k), so a slope taken at a nearby k -- from a root solved at a nearby
+        speed, or a secant of the Newton step -- changes only how fast Newton converges
+        (its error enters the step in proportion to |b| / |T'q|), not the root.
+        """
         qd = 0.5 * self.rho * V**2
         cv = self.c / V
-        coef = np.where(k > 0, direction * cv * qd / h, 0.0)[:, None]
-        return coef * ((_rmatvec(Fh, q) - Fq) + (p * cv)[:, None] * (_rmatvec(Gh, q) - Gq))
+        coef = np.where(k > 0, direction * cv * qd, 0.0)[:, None]
+        return coef * (dFq + (p * cv)[:, None] * dGq)
 
     def _static_part(self, p):
         """K + pC + p^2 M for each root: (n, m, m), or its diagonal (n, m) when K, C, M are diagonal."""
@@ -327,7 +337,8 @@ class _DoubleScanning:
         x2ref = xref[:, :2 * m]
         q = unit_columns(xref[:, :m], axis=-1)
         y = xref[:, 2 * m:3 * m].copy()
-        qy = xref[:, 3 * m:].copy()
+        qy = xref[:, 3 * m:4 * m].copy()
+        dFq, dGq = xref[:, 4 * m:5 * m].copy(), xref[:, 5 * m:].copy()
         # the left vector is trusted while the right one has turned little since it was computed
         fresh = np.abs(np.einsum("bi,bi->b", qy.conj(), q)) >= 1 - 1e-3
         its = np.zeros(n, dtype=int)
@@ -337,10 +348,20 @@ class _DoubleScanning:
         k, F, G = self._tables_at(V, p, direction)
         Fq, Gq = _rmatvec(F, q), _rmatvec(G, q)
         r, a = self._products(V, p, q, Fq, Gq)
-        b = self._slope_term(V, p, direction, k, q, Fq, Gq)
-        # a prediction whose estimated error already meets the tolerance is the root (no LU)
+        # the table slopes of a nearby solved root; forward differences here where they are unknown, or where
+        # the prediction is far enough from the root for the slope's change to slow Newton down
+        b = self._slope_term(V, p, direction, k, dFq, dGq)
         with np.errstate(invalid="ignore"):
-            done = fresh & (np.abs(self._estimate(y, r, a, b, k == 0.0)) <= self.tol * ref)
+            est = np.abs(self._estimate(y, r, a, b, k == 0.0))
+        known = np.any(dFq != 0, axis=1) | np.any(dGq != 0, axis=1)
+        new = np.flatnonzero((~known | ~(est <= _SLOPE_KEEP * ref)) & (k > 0))
+        if new.size:
+            dFq[new], dGq[new] = self._table_slopes(k[new], q[new], Fq[new], Gq[new])
+            b[new] = self._slope_term(V[new], p[new], direction[new], k[new], dFq[new], dGq[new])
+            with np.errstate(invalid="ignore"):
+                est[new] = np.abs(self._estimate(y[new], r[new], a[new], b[new], False))
+        # a prediction whose estimated error already meets the tolerance is the root (no LU)
+        done = fresh & (est <= self.tol * ref)
         conv[done] = True
         act = np.flatnonzero(~done)
         if done.any():
@@ -348,6 +369,7 @@ class _DoubleScanning:
         # per-iteration state of the active rows only (compressed; most rows finish after one step)
         Va, pa, qa, da, ka, refa = V[act], p[act], q[act], direction[act], k[act], ref[act]
         ua = qa.copy()
+        dFa, dGa = dFq[act], dGq[act]
         for it in range(1, _LOCAL_STEPS + 1):
             if act.size == 0:
                 break
@@ -364,6 +386,7 @@ class _DoubleScanning:
             qa = np.where(bad[:, None], qa, qa + dq)
             p[act], q[act], its[act] = pa, qa, it
             # the tables at the new roots, and the error estimate of p from the residual and the left vector
+            k0, F0, G0 = ka, F, G
             ka, F, G = self._tables_at(Va, pa, da)
             need = ~fresh[act]
             if need.any():  # a left vector for these rows: inverse iteration from the new root
@@ -375,11 +398,16 @@ class _DoubleScanning:
                 fresh[act[sub]] = True
             Fq, Gq = _rmatvec(F, qa), _rmatvec(G, qa)
             r, a = self._products(Va, pa, qa, Fq, Gq)
-            # the slope term is kept from the previous step (it only shapes the Newton step and the estimate),
-            # recomputed after a large step
-            big = np.abs(dp) > 1e-3 * refa
-            if big.any():
-                b[big] = self._slope_term(Va[big], pa[big], da[big], ka[big], qa[big], Fq[big], Gq[big])
+            # the table slopes from the secant of the step (the tables at both ends are known), where the
+            # step in k is large enough for it not to be rounding
+            dk = ka - k0
+            sec = np.flatnonzero((np.abs(dk) > 1e-7 * np.maximum(ka, self.k_floor)) & (ka > 0) & (k0 > 0))
+            if sec.size:
+                inv = (1.0 / dk[sec])[:, None]
+                dFa[sec] = (Fq[sec] - _rmatvec(F0[sec], qa[sec])) * inv
+                dGa[sec] = (Gq[sec] - _rmatvec(G0[sec], qa[sec])) * inv
+                dFq[act[sec]], dGq[act[sec]] = dFa[sec], dGa[sec]
+            b = self._slope_term(Va, pa, da, ka, dFa, dGa)
             est = self._estimate(y[act], r, a, b, ka == 0.0)
             with np.errstate(invalid="ignore"):
                 done = ((np.abs(est) <= self.tol * refa) | (np.abs(dp) <= self.tol * refa)) & ~bad
@@ -390,22 +418,27 @@ class _DoubleScanning:
                 break
             act = act[keep]
             Va, pa, qa, ua, da, ka, refa = Va[keep], pa[keep], qa[keep], ua[keep], da[keep], ka[keep], refa[keep]
-            F, G, r, a, b = (X[keep] for X in (F, G, r, a, b))
+            F, G, r, a, b, dFa, dGa = (X[keep] for X in (F, G, r, a, b, dFa, dGa))
         x2 = unit_columns(np.concatenate([q, p[:, None] * q], axis=1), axis=-1)
         corr = np.abs(np.einsum("bd,bd->b", x2ref.conj(), x2))
         wrong_way = ~direction_mask(p[:, None], direction)[:, 0]
         doubt = ~conv | fail | (corr < 0.5) | wrong_way
-        return p, x2, y, qy, its, conv, doubt
+        # stored for the unit q (the one the next solve starts from)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            scale = 1.0 / np.linalg.norm(q, axis=1)[:, None]
+        slope = np.concatenate([dFq, dGq], axis=1) * np.where(np.isfinite(scale), scale, 0.0)
+        return p, x2, y, qy, slope, its, conv, doubt
 
 
-def _roots(problem, p, x2, its, conv, y, qy):
+def _roots(problem, p, x2, its, conv, y, qy, slope):
     from ._continuation import Roots
 
     n, m = p.size, problem.m
     if y is None:
         y = np.zeros((n, m), complex)
         qy = np.zeros((n, m), complex)
-    return Roots(p, np.concatenate([x2, y, qy], axis=1), its, conv, None)
+        slope = np.zeros((n, 2 * m), complex)
+    return Roots(p, np.concatenate([x2, y, qy, slope], axis=1), its, conv, None)
 
 
 def _matvec(A, v):
