@@ -645,14 +645,18 @@ _METHOD_NAMES = {"pk": "double scanning (p-k, table)", "fixed_point": "fixed poi
                  "state_space": "state space (rational model)"}
 
 
-def flutter_summary(results, *, frequency_unit="Hz"):
+def flutter_summary(results, *, frequency_unit="Hz", velocity_unit=None):
     """The flutter point of each method side by side, as a text table.
 
     Parameters
     ----------
     results : dict of str -> FlutterResult
         E.g. ``{"p-k": pk(...), "fixed point": fixed_point(...), "state space": ...}``.
-    frequency_unit : {"Hz", "rad/s"}
+    frequency_unit : {"Hz", "rad/s", "omega_theta"}
+        Unit of the printed frequencies: Hz from the results' rad/s, or as computed
+        (rad/s, or omega_theta for a nondimensional system such as the typical section).
+    velocity_unit : str, optional
+        Named in the header (e.g. ``"m/s"``); speeds are printed as computed.
 
     Returns
     -------
@@ -669,13 +673,13 @@ def flutter_summary(results, *, frequency_unit="Hz"):
     >>> print(flutter.flutter_summary({"p-k": res}).splitlines()[2])  # doctest: +NORMALIZE_WHITESPACE
     p-k  2.18392  0.103289  mode 2 (theta)  -  -  -  1  0
     """
-    if frequency_unit not in ("Hz", "rad/s"):
-        raise ValueError(f"frequency_unit must be 'Hz' or 'rad/s', got {frequency_unit!r}")
+    if frequency_unit not in ("Hz", "rad/s", "omega_theta"):
+        raise ValueError(f"frequency_unit must be 'Hz', 'rad/s' or 'omega_theta', got {frequency_unit!r}")
     if not isinstance(results, dict) or not results:
         raise ValueError("results must be a non-empty dict of name -> FlutterResult")
     fs = 1 / (2 * np.pi) if frequency_unit == "Hz" else 1.0
-    head = ["method", "flutter V", f"frequency ({frequency_unit})", "branch", "recoveries", "humps (V: a)",
-            "neutral", "real", "flagged"]
+    head = ["method", "flutter V" + (f" ({velocity_unit})" if velocity_unit else ""), f"frequency ({frequency_unit})",
+            "branch", "recoveries", "humps (V: a)", "neutral", "real", "flagged"]
     rows = []
     for name, res in results.items():
         cross = res.crossings()

@@ -257,7 +257,7 @@ def _fit_for_flutter(args, table, back, form, out):
 
 def cmd_sweep(args):
     out = _output_file(args.out, (".png", ".pdf"), "figure")
-    from . import fixed_point, pk, state_space_eigen
+    from . import fixed_point, flutter_summary, pk, state_space_eigen
     from ._plots import flutter_diagram
 
     table, model = _load_table_or_model(args.source)
@@ -280,11 +280,9 @@ def cmd_sweep(args):
         results["Nastran"] = _nastran_branches(args, next(iter(results.values())), system, table)
     flutter_diagram(results, out, velocity_label=units.speed_label(), units=units)
     V = args.speeds
-    for name, res in results.items():
-        point = res.flutter_point()
-        text = (f"no flutter for V = {V[0]:g} .. {V[-1]:g} {units.velocity}" if point is None else
-                f"V_f = {point[0]:.6g} {units.velocity}, f_f = {point[1] * units.frequency_scale:.6g} {units.frequency}")
-        _say(args, f"{name}: {text}")
+    _say(args, f"each method side by side, V = {V[0]:g} .. {V[-1]:g} {units.velocity}: first flutter onset, "
+               "recoveries, humps")
+    _say(args, flutter_summary(results, frequency_unit=units.frequency, velocity_unit=units.velocity))
     if args.compare_f06:
         _say_flutter_points(args, results)
     _say(args, f"flutter diagram written to {out}")

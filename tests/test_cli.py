@@ -52,10 +52,15 @@ def test_fit_sweep_simulate(case_files, capsys):
     figure = case_files / "flutter.png"
     assert main(["sweep", model_file, "--system", system, "--speeds", "1.8:2.5:15", "--out", str(figure)]) == 0
     out = capsys.readouterr().out
-    # every solver reports the flutter speed of the exact Theodorsen section (2.1839, k-method root)
-    speeds = [float(line.split("V_f = ")[1].split()[0]) for line in out.splitlines() if "V_f" in line]
-    assert len(speeds) == 3
+    # every solver reports the flutter speed of the exact Theodorsen section (2.1839, k-method root), side by side
+    lines = out.splitlines()
+    head = next(n for n, line in enumerate(lines) if line.startswith("method"))
+    assert "flutter V (b omega_theta)" in lines[head] and "frequency (omega_theta)" in lines[head]
+    rows = [line.split("  ") for line in lines[head + 2:head + 5]]
+    assert [r[0] for r in rows] == ["double scanning", "fixed point", "state space"]
+    speeds = [float(next(c for c in r[1:] if c.strip())) for r in rows]
     np.testing.assert_allclose(speeds, 2.1839, rtol=1e-3)
+    assert "Nastran's g = 2 Re p/|Im p| = -2a" in out
     assert figure.stat().st_size > 10_000
     assert main(["simulate", model_file, "--system", system, "--speed", "1.75", "--steps", "1500",
                  "--out", str(case_files / "time.png")]) == 0

@@ -45,3 +45,30 @@ def test_formulation_task_matches_the_direct_calls(tmp_path):
     V_f, omega_f = flutter.state_space_eigen(case.system, model, V).flutter_point()
     assert res["flutter_velocity"] == pytest.approx(V_f, rel=1e-9)
     assert res["flutter_frequency"] == pytest.approx(omega_f, rel=1e-9)
+
+
+def test_phase_sweep_task_result_survives_the_store_and_pickling(tmp_path):
+    """The task's FlutterResult comes back through the task store (JSON + npz) and pickle with the same
+    flutter point, crossings and humps as the task computed, without the solver."""
+    import pickle
+
+    import flutter
+    from flutter.parallel import sweep
+    from flutter.study import phase_sweep_task
+
+    speeds = np.linspace(120.0, 240.0, 13)
+    opts = dict(n_panels=40)
+    direct = phase_sweep_task(opts, 0, speeds)
+    study = sweep(phase_sweep_task, {"phase_number": [0]}, tmp_path / "p",
+                  shared={"row_options": opts, "speeds": speeds}, scheduler="serial", progress=False)
+    stored = study.at(phase_number=0)
+    for out in (stored, pickle.loads(pickle.dumps(direct))):
+        res = flutter.FlutterResult.from_dict(out["result"])
+        np.testing.assert_array_equal(res.eigenvalues, flutter.FlutterResult.from_dict(direct["result"]).eigenvalues)
+        point = res.flutter_point()
+        if np.isnan(direct["flutter_velocity"]):
+            assert point is None
+        else:
+            assert point[0] == pytest.approx(direct["flutter_velocity"], rel=1e-12)
+        assert [c.as_dict() for c in res.crossings()] == direct["result"]["crossings"]
+        assert [h.as_dict() for h in res.humps()] == direct["result"]["humps"]

@@ -131,11 +131,16 @@ class StudyCase:
 def _flutter_summary(res, case):
     point = res.flutter_point()
     div = res.divergence_point()
+    fs = case.frequency_scale
     out = {
         "flutter_velocity": None if point is None else float(point[0]),
-        "flutter_frequency": None if point is None else float(point[1] * case.frequency_scale),
+        "flutter_frequency": None if point is None else float(point[1] * fs),
         "unconverged_roots": int((~res.converged).sum()),
         "out_of_table_roots": int((~res.in_range).sum()),
+        # every crossing (onsets and recoveries) and hump, frequencies in the case's unit
+        "crossings": [dict(velocity=float(c.velocity), frequency=float(c.frequency * fs), label=c.label,
+                           onset=bool(c.onset)) for c in res.crossings()],
+        "humps": [dict(velocity=float(h.velocity), damping=float(h.damping), label=h.label) for h in res.humps()],
     }
     if div is not None:
         out["divergence_velocity"] = float(div)

@@ -102,6 +102,17 @@ def _case_section(res):
         f = res["flutter"][key]
         lines.append(f"| {label} | {_fmt(f['flutter_velocity'], 5)} | {_fmt(f['flutter_frequency'], 5)} | "
                      f"{f['unconverged_roots']} | {f['out_of_table_roots']} | {f['time_s']:.3f} |")
+    lines += ["", "Damping factor a = -Re p / |Im p| (a < 0 grows); Nastran's PK damping g = 2 Re p / |Im p| = -2a."]
+    for key, label in names.items():
+        f = res["flutter"][key]
+        cross = f.get("crossings", [])
+        more = [c for c in cross if not c["onset"]] + [c for c in cross if c["onset"]][1:]
+        text = [f"{'onset' if c['onset'] else 'recovery'} at {c['velocity']:.5g} {vu} ({c['label']}, "
+                f"{c['frequency']:.4g} {fu})" for c in sorted(more, key=lambda c: c["velocity"])]
+        text += [f"hump (least damping without crossing) a = {h['damping']:.3g} at {h['velocity']:.5g} {vu} "
+                 f"({h['label']})" for h in f.get("humps", [])]
+        if text:
+            lines += ["", f"{label}: " + "; ".join(text) + "."]
     if res["flutter"]["pk"]["out_of_table_roots"]:
         lines += ["", "Double scanning is not valid where a root's reduced frequency lies outside the table "
                   "(low speeds): those roots are flagged (crosses in the diagram), not extrapolated silently."]
@@ -188,7 +199,8 @@ _DEFINITIONS = [
     "generalized aerodynamic force -(1/2) rho V^2 A(s) q, so that the flutter equation is "
     "[K + p C + p^2 M + (1/2) rho V^2 A(p c / V)] q = 0.",
     "- Eigenvalue p = i omega (1 + i a): omega the aeroelastic frequency, a = -Re p / |Im p| the damping factor; "
-    "a > 0 is damped, a < 0 is flutter. The flutter speed is where a branch's a crosses zero.",
+    "a > 0 is damped, a < 0 is flutter. The flutter speed is where a branch's a crosses zero. Nastran's PK "
+    "damping is g = 2 Re p / |Im p| = -2a (a structural-damping-like g; its sign is the opposite of a).",
     "- Minimum-state model (Karpel): A(s) ~ A0 + s A1 + s^2 A2 + s D (s I - R)^-1 E, R = diag(r_j), r_j < 0; "
     "each pole is one auxiliary state.",
     "- Fit error J (Appendix A of the paper): e_ij = (1/M_ij) sum_k |A_ij(ik_k) - Ahat_ij(ik_k)|^2 with "

@@ -123,7 +123,11 @@ def phase_sweep_task(row_options, phase_number, speeds, n_modes=3):
     -------
     dict
         ``velocity`` (nV,), ``frequency`` (nV, nb) Hz, ``damping`` (nV, nb), ``direction``
-        (nb,), ``converged``, ``in_range`` and the flutter point (NaN when stable).
+        (nb,), ``converged``, ``in_range`` and the flutter point (NaN when stable);
+        ``result``: the whole :class:`flutter.FlutterResult` as plain data
+        (:meth:`~flutter.FlutterResult.as_dict`: crossings, humps, neutral and real roots),
+        which the task store keeps and :meth:`~flutter.FlutterResult.from_dict` rebuilds
+        without the solver.
     """
     from .._pk import pk
     from ..cases import compressor_row
@@ -144,4 +148,5 @@ def phase_sweep_task(row_options, phase_number, speeds, n_modes=3):
         flutter_frequency=np.nan if point is None else float(point[1] / (2 * np.pi)),
         phase_angle_deg=float(np.degrees(row.phase_angle(n))),
         warnings=sorted({str(w.message) for w in caught}),
+        result=res.as_dict(),
     )
