@@ -15,9 +15,14 @@ the same product. That is several times faster than the point-by-point evaluatio
 :class:`scipy.interpolate.BSpline` on such wide outputs, and equal to it to rounding.
 
 Outside the abscissae of a spline: below its first point its end cubic is continued (the
-short gap down to k = 0 of a table that starts at k > 0); above its last point, its end value
-and slope, :math:`S(x_n) + (x - x_n)S'(x_n)` (the growth of a cubic would be meaningless
-there). Both are pieces of the same representation (the last piece is linear).
+short gap down to k = 0 of a table that starts at k > 0), or, for a table declared *even*,
+the even quadratic through its first two points,
+:math:`S(x) = y_1 + \beta (x^2 - x_1^2)`, :math:`\beta = (y_2 - y_1)/(x_2^2 - x_1^2)`, a
+function of :math:`x^2` as an even function is near 0 (the end cubic has odd terms, so its
+value at 0 can be off by more than the table's first value: see :class:`rfa.GAFTable`);
+above its last point, its end value and slope, :math:`S(x_n) + (x - x_n)S'(x_n)` (the growth
+of a cubic would be meaningless there). All are pieces of the same representation (the
+last piece is linear, an even first piece starts at 0).
 """
 
 from __future__ import annotations
@@ -38,6 +43,9 @@ class PiecewiseCubics:
     tables : sequence of (x, y)
         ``x`` (nx,) increasing abscissae, ``y`` (nx, ...) real values; each table may have
         its own abscissae and trailing shape.
+    even : sequence of bool, optional
+        Per table: continue it below ``x[0] > 0`` down to 0 as an even function (see the
+        module notes; default False, the end cubic).
 
     Examples
     --------
@@ -52,15 +60,30 @@ class PiecewiseCubics:
            [ 2. , -1. ]])
     """
 
-    def __init__(self, tables):
+    def __init__(self, tables, even=None):
         tables = [(np.asarray(x, dtype=float), np.asarray(y, dtype=float)) for x, y in tables]
+        even = [False] * len(tables) if even is None else [bool(e) for e in even]
+        if len(even) != len(tables):
+            raise ValueError(f"even must have one entry per table ({len(tables)}), got {len(even)}")
+        even = [e and x.size > 1 and x[0] > 0 for e, (x, _) in zip(even, tables)]
         self.shapes = [y.shape[1:] for _, y in tables]
         self.sizes = [int(np.prod(s, dtype=int)) for s in self.shapes]
-        self.breaks = np.unique(np.concatenate([x for x, _ in tables]))  # the union of the abscissae
+        # the union of the abscissae (and 0, where an even continuation starts)
+        self.breaks = np.unique(np.concatenate([x for x, _ in tables] + [[0.0]] * any(even)))
         left = self.breaks
         blocks = []
-        for x, y in tables:
-            blocks.append(self._taylor(x, y.reshape(x.size, -1), left))
+        for (x, y), e in zip(tables, even):
+            c = self._taylor(x, y.reshape(x.size, -1), left)
+            if e:  # the pieces below x[0]: y_1 + beta (x^2 - x_1^2), in powers of (x - left)
+                y2 = y.reshape(x.size, -1)
+                beta = (y2[1] - y2[0]) / (x[1] ** 2 - x[0] ** 2)
+                for i in np.flatnonzero(left < x[0]):
+                    a = left[i]
+                    c[i] = 0.0
+                    c[i, 0] = y2[0] + beta * (a * a - x[0] ** 2)
+                    c[i, 1] = 2.0 * a * beta
+                    c[i, 2] = beta
+            blocks.append(c)
         # per table (pieces, 4, entries): the piece from the last breakpoint on is linear (see _taylor)
         self.coef = [np.ascontiguousarray(c) for c in blocks]
 

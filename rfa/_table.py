@@ -94,9 +94,15 @@ class GAFTable:
     complex-mode tables) are interpolated separately by cubic splines, the latter on the
     points k > 0 only (at k = 0 it generally has no finite limit: Theodorsen's function
     has :math:`\operatorname{Im} C(k) \sim k \ln k`). Outside the tabulated range the
-    spline is continued, only when asked for: below the first tabulated k by its end
-    cubic (the short gap down to k = 0, where A''/k is not tabulated), above the last
-    linearly with its end value and slope (growth of a cubic would be meaningless there).
+    spline is continued, only when asked for: below the first tabulated k (the short gap
+    down to k = 0 of a table without k = 0), A''/k by its end cubic and A' as an even
+    function, :math:`A'(k_1) + \beta(k^2 - k_1^2)` through the first two points (of a
+    real-mode table, :math:`A(-ik) = \overline{A(ik)}` makes A' even in k; the end cubic's
+    odd terms would give A'(0) wrong by as much as the table's first value: on the
+    Nastran-like wing, k from 0.001, the plunge column's A'(0) came out 3e-8 instead of 0,
+    and the rigid plunge a real root p = +0.014 /s instead of 0, see
+    ``tests/test_real_tables.py``); above the last, linearly with its end value and slope
+    (growth of a cubic would be meaningless there).
 
     Examples
     --------
@@ -241,7 +247,7 @@ class GAFTable:
         if pos.any():
             kp = k[pos]
             tables.append((kp, (self._A.imag[pos] - self._steady_imag[None]) / kp[:, None, None]))
-        return PiecewiseCubics(tables)
+        return PiecewiseCubics(tables, even=[True, False][:len(tables)])
 
     def interpolate_parts(self, k, *, bounds="raise"):
         """Interpolate A'(k) and A''(k)/k, the two ingredients of Eq. 42-43.

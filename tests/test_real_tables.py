@@ -2,6 +2,7 @@
 entries of order 1e-3, k from 0.001 to 10, too few reduced frequencies."""
 
 import pickle
+import warnings
 
 import numpy as np
 import pytest
@@ -165,3 +166,26 @@ def test_nastran_like_dlm_table_gives_the_physical_flutter_point():
     assert {lab for lab in labels[res.neutral]} == {lab for lab in labels if "ip" in lab}
     assert "mode 1 (plunge)" in labels[res.real_branches]
     assert all("ip" not in c.label and "plunge" not in c.label for c in res.crossings())
+
+
+def test_rigid_plunge_is_a_zero_root_on_a_table_from_k_0001(nastran_like):
+    """The DLM gives A(0) = 0 in the plunge column (a steady translation normal to the wing has no lift), so
+    the rigid plunge's real root is p = 0 at every speed. The table starts at k = 0.001: with A' continued
+    below it as an even function of k the root stays within 1e-4 of the pitch frequency of zero and does not
+    grow (the end cubic made it p = +0.014 /s at 250 m/s, 8e-4 of it: a spurious divergence), and the flutter point is that of the table
+    with the DLM's own k = 0."""
+    w = nastran_like
+    table = w.gaf()
+    assert table.k[0] == 0.001
+    with_zero = w.gaf(np.concatenate([[0.0], table.k]))
+    np.testing.assert_array_equal(with_zero.A[0][:, 0], 0.0)  # the independent reference: DLM at k = 0
+    V = np.linspace(100.0, 250.0, 16)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        res, ref = flutter.pk(w.system, table, V), flutter.pk(w.system, with_zero, V)
+    j = list(res.labels).index("mode 1 (plunge)")
+    scale = np.abs(res.eigenvalues[:, 1]).max()
+    p = res.eigenvalues[:, j]
+    assert res.real_branches[j] and np.all(np.abs(p) < 1e-4 * scale) and np.all(p.real <= 0.0)
+    np.testing.assert_array_equal(ref.eigenvalues[:, j], 0.0)
+    assert res.flutter_point()[0] == pytest.approx(ref.flutter_point()[0], rel=1e-7)
