@@ -52,6 +52,11 @@ class _LagTerm:
         self.DW = aug.D_a @ W
         self.WE = np.linalg.solve(W, aug.E) if R_a.size else aug.E
 
+    def basis(self):
+        """The rank-one terms :math:`(D_aW)_{:,l}(W^{-1}E)_{l,:}`, shape (n_lag, m*m): G(p) = sum_l p/(p - lam_l) term_l."""
+        m = self.DW.shape[0]
+        return np.einsum("il,lj->lij", self.DW, self.WE).reshape(self.lam.size, m * m)
+
     def __call__(self, p):
         """G(p) and G'(p), stacked over p (n,): (n, m, m) each."""
         p = np.asarray(p)[:, None]
@@ -101,7 +106,10 @@ class _FixedPointProblem:
             aug = augmented_system(self.system, self.model, v)
             Minv = np.linalg.inv(aug.M_star)
             lag = _LagTerm(aug)
-            hit = (aug.M_star, aug.K_star, aug.C_star, lag, -Minv @ aug.K_star, -Minv @ aug.C_star, Minv @ lag.DW)
+            # T(p) = [1, p, p^2, p/(p - lam_l)] . [K*, C*, M*, lag terms] (the rows of this basis), see _operators
+            basis = np.concatenate([np.stack([aug.K_star, aug.C_star, aug.M_star]).reshape(3, -1), lag.basis()])
+            hit = (aug.M_star, aug.K_star, aug.C_star, lag, -Minv @ aug.K_star, -Minv @ aug.C_star, Minv @ lag.DW,
+                   basis.astype(complex))
             self._speed_cache[v] = hit
         return hit
 
@@ -187,20 +195,25 @@ class _FixedPointProblem:
         return out_p, out_x, out_it, out_cv
 
     # ---------------------------------------------------------------------- Newton
-    def _operators(self, V, p):
-        """T(p) and T'(p) of the rows, stacked (n, m, m)."""
+    def _operators(self, V, p, q):
+        """T(p) of the rows, stacked (n, m, m), and T'(p) q (n, m) (T' is needed only on the rows' vectors)."""
         n, m = p.size, self.m
         T = np.empty((n, m, m), complex)
-        Tp = np.empty((n, m, m), complex)
+        Tpq = np.empty((n, m), complex)
         speeds, where = np.unique(V, return_inverse=True)
         for s, v in enumerate(speeds):
             rows = np.flatnonzero(where == s)
-            Ms, Ks, Cs, lag, *_ = self._at(v)
-            G, dG = lag(p[rows])
-            ps = p[rows][:, None, None]
-            T[rows] = Ks + ps * Cs + ps * ps * Ms + G
-            Tp[rows] = Cs + 2.0 * ps * Ms + dG
-        return T, Tp
+            hit = self._at(v)
+            lag, basis = hit[3], hit[7]
+            # T = K* + p C* + p^2 M* + sum_l p/(p - lam_l) term_l: one product with the speed's basis
+            ps = p[rows][:, None]
+            den = ps - lag.lam[None, :]
+            coef = np.concatenate([np.ones_like(ps), ps, ps * ps, ps / den], axis=1)
+            dcoef = np.concatenate([np.zeros_like(ps), np.ones_like(ps), 2.0 * ps, -lag.lam[None, :] / den**2], axis=1)
+            T[rows] = (coef @ basis).reshape(-1, m, m)
+            Bq = np.matmul(q[rows][None], basis.reshape(-1, m, m).transpose(0, 2, 1))  # (terms, rows, m)
+            Tpq[rows] = np.einsum("rj,jra->ra", dcoef, Bq)
+        return T, Tpq
 
     def _newton(self, V, branches, pred, xref):
         m, n = self.m, len(branches)
@@ -217,11 +230,11 @@ class _FixedPointProblem:
         conv = np.zeros(n, dtype=bool)
         fail = np.zeros(n, dtype=bool)
         act = np.arange(n)
-        T, Tp = self._operators(V, p)
+        T, Tpq = self._operators(V, p, q)
         for it in range(1, _LOCAL_STEPS + 1):
             pa, qa = p[act], q[act]
-            Ta, Tpa = T[act], Tp[act]
-            Z = _solve(Ta, np.stack([_matvec(Ta, qa), _matvec(Tpa, qa)], axis=2), self.scale)
+            Ta, Tpqa = T[act], Tpq[act]
+            Z = _solve(Ta, np.stack([_matvec(Ta, qa), Tpqa], axis=2), self.scale)
             w = np.einsum("bi,bij->bj", u[act].conj(), Z)
             with np.errstate(divide="ignore", invalid="ignore"):
                 dp = -w[:, 0] / w[:, 1]
@@ -230,8 +243,8 @@ class _FixedPointProblem:
             p_new = np.where(bad, pa, pa + dp)
             q_new = np.where(bad[:, None], qa, qa + dq)
             p[act], q[act], its[act] = p_new, q_new, it
-            T1, Tp1 = self._operators(V[act], p_new)
-            T[act], Tp[act] = T1, Tp1
+            T1, Tpq1 = self._operators(V[act], p_new, q_new)
+            T[act], Tpq[act] = T1, Tpq1
             need = ~fresh[act]
             if need.any():
                 sub = np.flatnonzero(need)
@@ -241,7 +254,7 @@ class _FixedPointProblem:
                 fresh[act[sub]] = True
             ya = y[act].conj()
             with np.errstate(divide="ignore", invalid="ignore"):
-                est = np.einsum("bi,bi->b", ya, _matvec(T1, q_new)) / np.einsum("bi,bi->b", ya, _matvec(Tp1, q_new))
+                est = np.einsum("bi,bi->b", ya, _matvec(T1, q_new)) / np.einsum("bi,bi->b", ya, Tpq1)
                 done = ((np.abs(est) <= self.eps2 * np.abs(p_new)) | (np.abs(dp) <= self.eps2 * np.abs(p_new))) & ~bad
             fail[act[bad]] = True
             conv[act[done]] = True

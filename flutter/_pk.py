@@ -450,8 +450,10 @@ def _rmatvec(A, v):
     """Stacked A @ v for a real or complex A and a complex v, without converting a real A to complex."""
     if np.iscomplexobj(A):
         return _matvec(A, v)
-    out = np.matmul(A, np.stack([v.real, v.imag], axis=-1))
-    return out[..., 0] + 1j * out[..., 1]
+    # the complex v as (n, m, 2) real pairs (a view): one real product gives both parts
+    v = np.ascontiguousarray(v, dtype=complex)
+    out = np.matmul(A, v.view(float).reshape(v.shape + (2,)))
+    return out.reshape(v.shape[:-1] + (2 * v.shape[-1],)).view(complex)
 
 
 def _solve(A, B, scale):

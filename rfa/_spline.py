@@ -121,21 +121,27 @@ class PiecewiseCubics:
         """
         x = np.asarray(x, dtype=float)
         n = x.size
-        piece = np.clip(np.searchsorted(self.breaks, x, side="right") - 1, 0, self.breaks.size - 1)
+        piece = np.searchsorted(self.breaks, x, side="right") - 1  # at most the last piece
+        np.maximum(piece, 0, out=piece)  # below the first breakpoint: the first piece continued
         t = x - self.breaks[piece]
-        powers = np.stack([np.ones_like(t), t, t * t, t * t * t], axis=1)  # (n, 4)
+        powers = np.empty((n, 4))  # 1, t, t^2, t^3
+        powers[:, 0] = 1.0
+        powers[:, 1] = t
+        np.multiply(t, t, out=powers[:, 2])
+        np.multiply(powers[:, 2], t, out=powers[:, 3])
         outs = [np.empty((n, c.shape[2])) for c in self.coef]
-        starts = np.flatnonzero(np.r_[True, piece[1:] != piece[:-1]]) if n else np.zeros(0, int)
-        if starts.size <= 2 * np.unique(piece).size + 8:  # few runs: in place, in the given order
-            ends = np.r_[starts[1:], n]
-            for a, b in zip(starts, ends):
+        starts = np.concatenate(([0], np.flatnonzero(piece[1:] != piece[:-1]) + 1)) if n else np.zeros(0, int)
+        if n == 0 or starts.size <= 2 * np.count_nonzero(np.bincount(piece)) + 8:  # few runs: in the given order
+            ends = np.append(starts[1:], n)
+            for a, b in zip(starts.tolist(), ends.tolist()):
+                i = piece[a]
                 for c, out in zip(self.coef, outs):
-                    np.matmul(powers[a:b], c[piece[a]], out=out[a:b])
+                    np.matmul(powers[a:b], c[i], out=out[a:b])
         else:
             order = np.argsort(piece, kind="stable")
             ps, w = piece[order], powers[order]
-            starts = np.flatnonzero(np.r_[True, ps[1:] != ps[:-1]])
-            ends = np.r_[starts[1:], n]
+            starts = np.concatenate(([0], np.flatnonzero(ps[1:] != ps[:-1]) + 1))
+            ends = np.append(starts[1:], n)
             for c, out in zip(self.coef, outs):
                 buf = np.empty_like(out)
                 for a, b in zip(starts, ends):
