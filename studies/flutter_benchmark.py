@@ -1,8 +1,10 @@
 """Cost of the frequency-domain flutter solvers against the number of modes: p-k, fixed point, state space.
 
 Prints a table (m = 10, 20, 40, 80 modes, 200 speeds; the typical section for reference) and
-writes it as CSV into ``--out``. Every solver runs on one BLAS thread (as the command line
-does). The issue's target: p-k with m = 40 and 200 speeds in at most 2 s on the project's
+writes it as CSV into ``--out``: the smallest wall time and the smallest CPU time of the
+process over the repeats (on a loaded shared machine the wall time is stretched, the CPU
+time much less), and the machine's load average. Every solver runs on one BLAS thread (as
+the command line does). The issue's target: p-k with m = 40 and 200 speeds in at most 2 s on the project's
 2-core machine (9.7 s before the shared continuation and Newton steps).
 
     python studies/flutter_benchmark.py --out bench_out
@@ -13,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import os
 import time
 import warnings
 from pathlib import Path
@@ -26,13 +29,18 @@ from flutter.cases import typical_section
 
 
 def best_time(fn, repeat=3):
-    """Smallest wall time of ``repeat`` calls (the least disturbed by the other jobs on the machine)."""
-    out = []
+    """Smallest wall time and smallest CPU time (this process) of ``repeat`` calls.
+
+    The machine is shared: the smallest is the least disturbed by the other jobs, and the
+    CPU time says what the call itself costs when the wall time is stretched by the load.
+    """
+    wall, cpu = [], []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         fn()
-        out.append(time.perf_counter() - t0)
-    return min(out)
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    return min(wall), min(cpu)
 
 
 def synthetic_case(m, seed=0):
@@ -55,9 +63,10 @@ def synthetic_case(m, seed=0):
 def run(modes=(10, 20, 40, 80), n_speeds=200, repeat=3):
     rows = []
 
-    def row(case, solver, m, res, seconds):
+    def row(case, solver, m, res, times):
         point = res.flutter_point()
-        rows.append(dict(case=case, solver=solver, m=m, nV=res.velocity.size, seconds=seconds,
+        seconds, cpu = times
+        rows.append(dict(case=case, solver=solver, m=m, nV=res.velocity.size, seconds=seconds, cpu_seconds=cpu,
                          iterations=float(res.iterations.mean()),
                          flutter_velocity=np.nan if point is None else point[0]))
 
@@ -78,10 +87,11 @@ def run(modes=(10, 20, 40, 80), n_speeds=200, repeat=3):
             for name, fn in (("pk", lambda: flutter.pk(system, table, V)),
                              ("fixed_point", lambda: flutter.fixed_point(system, model, V)),
                              ("state_space_eigen", lambda: flutter.state_space_eigen(system, model, V))):
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 res = fn()
-                first = time.perf_counter() - t0
-                row(f"synthetic m={m}", name, m, res, min(first, best_time(fn, reps - 1)) if reps > 1 else first)
+                first = time.perf_counter() - t0, time.process_time() - c0
+                more = best_time(fn, reps - 1) if reps > 1 else first
+                row(f"synthetic m={m}", name, m, res, (min(first[0], more[0]), min(first[1], more[1])))
     return rows
 
 
@@ -95,12 +105,16 @@ def main(argv=None):
     args = parser.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     rows = run(tuple(args.modes), args.speeds, args.repeat)
-    print(f"{'case':18s} {'solver':18s} {'m':>3s} {'nV':>4s} {'time (s)':>9s} {'ms/speed':>9s} {'iter/root':>9s} "
-          f"{'V_f':>10s}")
+    print(f"load average before: {load:.1f} (2 cores)")
+    print(f"{'case':18s} {'solver':18s} {'m':>3s} {'nV':>4s} {'wall (s)':>9s} {'CPU (s)':>8s} {'ms/speed':>9s} "
+          f"{'iter/root':>9s} {'V_f':>14s}")
     for r in rows:
-        print(f"{r['case']:18s} {r['solver']:18s} {r['m']:3d} {r['nV']:4d} {r['seconds']:9.3f} "
-              f"{1e3 * r['seconds'] / r['nV']:9.2f} {r['iterations']:9.2f} {r['flutter_velocity']:10.6g}")
+        print(f"{r['case']:18s} {r['solver']:18s} {r['m']:3d} {r['nV']:4d} {r['seconds']:9.3f} {r['cpu_seconds']:8.3f} "
+              f"{1e3 * r['seconds'] / r['nV']:9.2f} {r['iterations']:9.2f} {r['flutter_velocity']:14.10g}")
+    if hasattr(os, "getloadavg"):
+        print(f"load average after: {os.getloadavg()[0]:.1f}")
     with open(out / "flutter_benchmark.csv", "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
