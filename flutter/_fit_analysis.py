@@ -38,7 +38,13 @@ class FitAnalysis:
     Parameters
     ----------
     pk_options : dict, optional
-        Passed to :func:`flutter.pk` (``tol``, ``max_iter``).
+        Passed to :func:`flutter.pk` (``tol``, ``max_iter``, ...). Default interpolation of
+        the table: ``"spline"``, without the error estimate. The fit-caused part of a
+        deviation is measured by p-k on the model's values at the table's k against p-k on
+        the table, which cancels the interpolation error only for an interpolation that is
+        linear in the tabulated values (the spline); p-k's default rational interpolant
+        chooses its poles from the data, so it would reproduce the model's values exactly
+        and leave the table's interpolation error to the fit (issue 17).
 
     Examples
     --------
@@ -51,7 +57,7 @@ class FitAnalysis:
     """
 
     def __init__(self, *, pk_options=None):
-        self.pk_options = dict(pk_options or {})
+        self.pk_options = {"interpolation": "spline", "interpolation_error": False, **(pk_options or {})}
 
     def __repr__(self):
         return f"FitAnalysis(pk_options={self.pk_options!r})"

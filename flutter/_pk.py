@@ -51,6 +51,7 @@ import numpy as np
 from rfa import GAFTable
 
 from ._continuation import Refiner, flag_duplicates, sweep
+from ._interpolation_error import INTERPOLATIONS, interpolation_errors, interpolation_info
 from ._results import REAL_RTOL, FlutterResult, NoDataError
 from ._tracking import check_velocities, direction_mask, select, unit_columns, vacuum_branches
 
@@ -110,7 +111,8 @@ class _DoubleScanning:
     max_bisections = 0
     method_name = "p-k"
 
-    def __init__(self, system, tables, direction, labels, p0, q0, tol, max_iter):
+    def __init__(self, system, tables, direction, labels, p0, q0, tol, max_iter, interpolation="rational"):
+        self.interpolation = interpolation
         self.m = m = system.n_modes
         self.K, self.C, self.M = system.K, system.C, system.M
         Minv = np.linalg.inv(system.M)
@@ -144,10 +146,11 @@ class _DoubleScanning:
         the two real-coefficient tables (Re F + ik Re G) and (Im F + ik Im G) built in
         :func:`_even_odd_tables`.
         """
+        how = dict(bounds="extrapolate", method=self.interpolation)
         if -1 not in self.tables:
-            return self.tables[1].interpolate_parts(k, bounds="extrapolate")
-        P1, Q1 = self.tables["re"].interpolate_parts(k, bounds="extrapolate")
-        P2, Q2 = self.tables["im"].interpolate_parts(k, bounds="extrapolate")
+            return self.tables[1].interpolate_parts(k, **how)
+        P1, Q1 = self.tables["re"].interpolate_parts(k, **how)
+        P2, Q2 = self.tables["im"].interpolate_parts(k, **how)
         return P1 + 1j * P2, Q1 + 1j * Q2
 
     # ------------------------------------------------------------ speed-problem protocol
@@ -471,7 +474,8 @@ def _solve(A, B, scale):
         return out
 
 
-def pk(system, table, velocities, *, tol=1e-9, max_iter=50, backward_table=None):
+def pk(system, table, velocities, *, tol=1e-9, max_iter=50, backward_table=None, interpolation="rational",
+       interpolation_error=True):
     r"""Flutter roots by the double scanning (p-k) method on a GAF table (Eq. 44-47).
 
     Parameters
@@ -481,7 +485,7 @@ def pk(system, table, velocities, *, tol=1e-9, max_iter=50, backward_table=None)
     table : rfa.GAFTable
         A(ik) with m x m matrices and the same reference length as ``system``, at two or
         more reduced frequencies k > 0; :math:`A'(k)` and :math:`A''(k)/k` are
-        interpolated by cubic splines.
+        interpolated between them by ``interpolation``.
     velocities : array_like, shape (nV,)
         Flow speeds, > 0 and strictly increasing (the sweep is a continuation).
     tol : float
@@ -500,6 +504,19 @@ def pk(system, table, velocities, *, tol=1e-9, max_iter=50, backward_table=None)
         :math:`G = [A_n(ik) - A_n(-ik)]/(2ik)`: the complex-coordinate form of the real
         2m-dimensional p-k of the paper (Eq. 34), exact for an A linear in s. It is
         required for a complex system and must share ``table.k``.
+    interpolation : {"rational", "spline", "linear"}
+        How A(ik) is interpolated between the tabulated k (:meth:`rfa.GAFTable.interpolate`):
+        ``"rational"`` (default) a rational model of the table on common poles (vector-fitting
+        pole relocation, number of poles by cross-validation, fitted once per table and cached)
+        plus a cubic spline of its residuals, accurate on coarse tables of smooth aerodynamics;
+        ``"spline"`` cubic splines of A' and A''/k; ``"linear"`` piecewise linear (DLR Loads
+        Kernel's choice). ``studies/pk_interpolation.py`` compares them against the number of
+        tabulated k.
+    interpolation_error : bool
+        Estimate the interpolation error of every flutter onset (default; for ``"spline"``
+        and ``"linear"`` that builds the rational interpolant too). False skips it
+        (``info["interpolation_error"]`` is None): for callers that run p-k on many tables of
+        their own and do not read it.
 
     Returns
     -------
@@ -508,6 +525,11 @@ def pk(system, table, velocities, *, tol=1e-9, max_iter=50, backward_table=None)
         lies outside the table (then the table is continued linearly and a
         ``RuntimeWarning`` says so: the double scanning is not valid there, typically
         at low speed where k = omega c / V is large). Real roots have k = 0.
+        ``info["interpolation"]`` describes the interpolant (method; rational: poles and
+        cross-validation errors), and ``info["interpolation_error"]`` estimates, for every
+        flutter onset, how much the point owes to the interpolation between the tabulated k
+        (``relative_error``, ``velocity_error``, ``frequency_error``; see
+        :mod:`flutter._interpolation_error`).
 
     Raises
     ------
@@ -566,9 +588,11 @@ def pk(system, table, velocities, *, tol=1e-9, max_iter=50, backward_table=None)
             "the p-k split of A and the roots travelling in the -n direction need A_n(-ik) = conj(A_{-n}(ik))"
         )
     _check_table_data(table, "table")
+    if interpolation not in INTERPOLATIONS:
+        raise ValueError(f"interpolation must be one of {', '.join(map(repr, INTERPOLATIONS))}, got {interpolation!r}")
 
     direction, p0, q0, labels = vacuum_branches(system, both_directions=-1 in tables)
-    problem = _DoubleScanning(system, tables, direction, labels, p0, q0, tol, int(max_iter))
+    problem = _DoubleScanning(system, tables, direction, labels, p0, q0, tol, int(max_iter), interpolation)
     sw = sweep(problem, V)
     P, X, its, conv = sw.P, sw.X, sw.iterations, sw.converged
     for i, j in sw.jumps[:3]:
@@ -611,8 +635,9 @@ def pk(system, table, velocities, *, tol=1e-9, max_iter=50, backward_table=None)
         names = [labels[j] for j in np.flatnonzero(real.any(axis=0))]
         log.info("p-k: real roots (zero frequency, k = 0) on %s", ", ".join(names))
 
-    A0 = table.A[0] if table.has_steady else table.interpolate(np.array([0.0]), bounds="extrapolate")[0]
-    return FlutterResult(
+    A0 = table.A[0] if table.has_steady else table.interpolate(np.array([0.0]), bounds="extrapolate",
+                                                               method=interpolation)[0]
+    result = FlutterResult(
         velocity=V, eigenvalues=P, converged=conv, iterations=its, in_range=in_range,
         direction=direction, labels=labels, method="pk", eigenvectors=problem.modes(X),
         static=(system.K, A0, system.density),
@@ -621,6 +646,14 @@ def pk(system, table, velocities, *, tol=1e-9, max_iter=50, backward_table=None)
                   jumps=[(float(V[i]), int(j)) for i, j in sw.jumps]),
         refine=Refiner(problem, V, P, X),
     )
+    result.info["interpolation"] = interpolation_info(tables, interpolation)
+    result.info["interpolation_error"] = (interpolation_errors(system, problem.parts, tables, interpolation, result)
+                                          if interpolation_error else None)
+    return result
+
+
+#: the even/odd tables of the last few (forward, backward) pairs, so that their interpolants are fitted once
+_EVEN_ODD = []
 
 
 def _even_odd_tables(forward, backward):
@@ -628,8 +661,19 @@ def _even_odd_tables(forward, backward):
 
     With F = [A_n(ik) + A_n(-ik)]/2 and ikG = [A_n(ik) - A_n(-ik)]/2, A_n(-ik) = conj(A_{-n}(ik)),
     so that the tables' element-wise real part and imaginary part over k interpolate the
-    smooth, even functions Re F, Im F, Re G, Im G.
+    smooth, even functions Re F, Im F, Re G, Im G. The pair of the same two table objects
+    is reused (tables are immutable), with the interpolants already fitted on it.
     """
+    for f, b, tables in _EVEN_ODD:
+        if f is forward and b is backward:
+            return tables
+    tables = _even_odd_split(forward, backward)
+    _EVEN_ODD.insert(0, (forward, backward, tables))
+    del _EVEN_ODD[8:]
+    return tables
+
+
+def _even_odd_split(forward, backward):
     A_minus = np.conj(backward.A)
     F = 0.5 * (forward.A + A_minus)
     ikG = 0.5 * (forward.A - A_minus)

@@ -671,7 +671,7 @@ def flutter_summary(results, *, frequency_unit="Hz", velocity_unit=None):
     >>> case = typical_section()
     >>> res = flutter.pk(case.system, case.gaf(np.linspace(0, 2, 41)), np.linspace(1.5, 2.5, 21))
     >>> print(flutter.flutter_summary({"p-k": res}).splitlines()[2])  # doctest: +NORMALIZE_WHITESPACE
-    p-k  2.18392  0.103289  mode 2 (theta)  -  -  -  1  0
+    p-k  2.18391  0.103289  mode 2 (theta)  -  -  -  1  0
     """
     if frequency_unit not in ("Hz", "rad/s", "omega_theta"):
         raise ValueError(f"frequency_unit must be 'Hz', 'rad/s' or 'omega_theta', got {frequency_unit!r}")

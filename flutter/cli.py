@@ -272,7 +272,8 @@ def cmd_sweep(args):
         if table is None:
             raise InputError("double scanning needs a GAF table; the model file holds none")
         back = None if args.backward_table is None else _load_table(args.backward_table)
-        results["double scanning"] = pk(system, table, args.speeds, backward_table=back)
+        results["double scanning"] = pk(system, table, args.speeds, backward_table=back,
+                                        interpolation=args.interpolation)
     if model is not None and args.method in ("ms", "all"):
         results["fixed point"] = fixed_point(system, model, args.speeds)
         results["state space"] = state_space_eigen(system, model, args.speeds)
@@ -283,9 +284,28 @@ def cmd_sweep(args):
     _say(args, f"each method side by side, V = {V[0]:g} .. {V[-1]:g} {units.velocity}: first flutter onset, "
                "recoveries, humps")
     _say(args, flutter_summary(results, frequency_unit=units.frequency, velocity_unit=units.velocity))
+    for name, res in results.items():
+        if res.method == "pk" and res.flutter_point() is not None:
+            _say(args, f"{name}: " + _interpolation_note(res, units))
     if args.compare_f06:
         _say_flutter_points(args, results)
     _say(args, f"flutter diagram written to {out}")
+
+
+def _interpolation_note(res, units):
+    """One line: the p-k flutter point's interpolation error estimate (info['interpolation_error'])."""
+    info = res.info.get("interpolation", {})
+    onsets = res.info.get("interpolation_error") or []
+    if not onsets:
+        return f"interpolation of the table: {info.get('method', '?')}"
+    e = min(onsets, key=lambda x: x["velocity"])
+    poles = [info[t]["n_poles"] for t in ("forward", "re", "im") if "n_poles" in info.get(t, {})]
+    how = info.get("method", "?") + (f" ({'/'.join(map(str, poles))} poles)" if poles else "")
+    rel = e["relative_error"]
+    return (f"interpolation of the table ({how}): estimated error of the flutter point {100 * rel:.2g} % "
+            f"(+/- {e['velocity_error']:.2g} {units.velocity}, +/- {e['frequency_error'] * units.frequency_scale:.2g} "
+            f"{units.frequency})" + ("; the table is too coarse near the flutter k = "
+                                      f"{e.get('reduced_frequency', float('nan')):.3g}" if rel > 1e-2 else ""))
 
 
 def _nastran_branches(args, like, system, table):
@@ -591,6 +611,9 @@ def build_parser():
     p.add_argument("--vref", type=_positive_float, help="--compare-f06: PARAM VREF of the run (printed velocities are "
                    "V / VREF; default from the table imported by 'flutter import', else 1)")
     p.add_argument("--backward-table", help="complex system: the table of phase number N - n, for double scanning")
+    p.add_argument("--interpolation", choices=["rational", "spline", "linear"], default="rational",
+                   help="p-k: interpolation of A(ik) between the tabulated k (rational: a rational model on common "
+                        "poles plus a spline of its residuals, accurate on coarse tables; linear: Loads Kernel's)")
     p.add_argument("--out", default="flutter.png", help="figure file (.png or .pdf)")
     p.add_argument("--units", choices=["Hz", "rad/s", "omega_theta"], default=None,
                    help="frequency unit of the figure and the console (default: Hz, or omega_theta for a "

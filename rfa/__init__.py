@@ -12,6 +12,7 @@ contract :class:`AeroModel` that every solver of ``flutter`` uses.
 """
 
 from ._table import GAFTable
+from ._interpolation import METHODS as INTERPOLATIONS
 from ._model import (AeroModel, AeroRealization, MinimumStateModel, RationalModel, RogerModel, as_model,
                      block_realization, load_model, state_resolvent)
 from ._error import FitError, fit_error
@@ -28,6 +29,7 @@ from ._for_flutter import (ENTRY_POINT_GROUP, FitIteration, FlutterAnalysis, Flu
 
 __all__ = [
     "GAFTable",
+    "INTERPOLATIONS",
     "AeroModel",
     "as_model",
     "block_realization",

@@ -103,6 +103,9 @@ class GAFTable:
     and the rigid plunge a real root p = +0.014 /s instead of 0, see
     ``tests/test_real_tables.py``); above the last, linearly with its end value and slope
     (growth of a cubic would be meaningless there).
+    That is ``method="spline"``, the default here; ``"rational"`` (the default of
+    :func:`flutter.pk`, accurate on coarse tables) and ``"linear"`` are described in
+    :mod:`rfa._interpolation`. An interpolant is built once per table and method.
 
     Examples
     --------
@@ -249,7 +252,46 @@ class GAFTable:
             tables.append((kp, (self._A.imag[pos] - self._steady_imag[None]) / kp[:, None, None]))
         return PiecewiseCubics(tables, even=[True, False][:len(tables)])
 
-    def interpolate_parts(self, k, *, bounds="raise"):
+    @cached_property
+    def _interpolants(self):
+        """{method: interpolant} built so far (the table is immutable)."""
+        return {}
+
+    def interpolant(self, method="spline"):
+        """The interpolant of the table by ``method`` (see :meth:`interpolate`), built once and kept.
+
+        Parameters
+        ----------
+        method : {"spline", "rational", "linear"}
+
+        Returns
+        -------
+        object
+            With ``values(k)`` (A(ik), shape (n, m, m)), ``parts(k)`` (A'(k) and A''(k)/k),
+            both continued outside the table without a check (use :meth:`interpolate` for
+            checked queries), and ``info`` (a dict: the method and, for ``"rational"``, its
+            poles and cross-validation errors). See :mod:`rfa._interpolation`.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from flutter.cases import typical_section
+        >>> case = typical_section()
+        >>> table = case.gaf(np.linspace(0.01, 3.0, 8))
+        >>> rational = table.interpolant("rational")
+        >>> rational is table.interpolant("rational"), rational.n_poles > 0
+        (True, True)
+        >>> exact = case.gaf([0.3]).A[0]  # between the tabulated 0.01 and 0.437
+        >>> [bool(np.abs(table.interpolate([0.3], method=m)[0] - exact).max() < 1e-3) for m in ("rational", "spline")]
+        [True, False]
+        """
+        if method not in self._interpolants:
+            from ._interpolation import make_interpolant  # it uses the fitting helpers, which import this module
+
+            self._interpolants[method] = make_interpolant(method, self)
+        return self._interpolants[method]
+
+    def interpolate_parts(self, k, *, bounds="raise", method="spline"):
         """Interpolate A'(k) and A''(k)/k, the two ingredients of Eq. 42-43.
 
         Parameters
@@ -260,6 +302,8 @@ class GAFTable:
             What to do with k outside the tabulated range: raise ``ValueError``
             (default), or continue the splines (see Notes of the class; the caller is then responsible for
             flagging the results, as :func:`flutter.pk` does).
+        method : {"spline", "rational", "linear"}
+            The interpolant (see :meth:`interpolate`).
 
         Returns
         -------
@@ -270,6 +314,8 @@ class GAFTable:
             interpolates [A''(k) - A''(0)]/k and A''(0)/k is added (infinite at k = 0).
         """
         k = self._check_query(k, bounds)
+        if method != "spline":
+            return self.interpolant(method).parts(k)
         real, quotient = self._interpolate(k)
         steady = self._steady_imag
         if not steady.any():
@@ -301,17 +347,24 @@ class GAFTable:
             )
         return k
 
-    def interpolate(self, k, *, bounds="raise"):
-        """A(ik) interpolated at ``k``: A'(k) + i (A''(0) + k [(A'' - A''(0))/k](k)).
+    def interpolate(self, k, *, bounds="raise", method="spline"):
+        """A(ik) interpolated at ``k``.
 
-        Parameters and range handling as in :meth:`interpolate_parts`. A''(0) is zero for
-        real modes; complex-mode tables keep their steady imaginary part exactly.
+        Parameters and range handling as in :meth:`interpolate_parts`. ``method``:
+        ``"spline"`` (default) A'(k) + i (A''(0) + k [(A'' - A''(0))/k](k)) with cubic splines
+        (A''(0) is zero for real modes; complex-mode tables keep their steady imaginary part
+        exactly); ``"rational"`` a rational model of the table on common poles plus a cubic
+        spline of its residuals, accurate on coarse tables of attached-flow aerodynamics;
+        ``"linear"`` piecewise linear A' and A'' (DLR Loads Kernel's p-k). See
+        :mod:`rfa._interpolation`.
 
         Returns
         -------
         ndarray, shape (n, m, m), complex
         """
         k = self._check_query(k, bounds)
+        if method != "spline":
+            return self.interpolant(method).values(k)
         real, quotient = self._interpolate(k)
         return real + 1j * (self._steady_imag[None] + k[:, None, None] * quotient)
 

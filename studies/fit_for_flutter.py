@@ -84,13 +84,18 @@ def damping_deviation(ref, res, floor=0.005, valid_damping=0.05):
 
 
 def acceptance(system, table, model, V):
-    """Flutter errors and damping deviation of ``model`` against p-k on ``table`` at speeds V."""
+    """Flutter errors and damping deviation of ``model`` against p-k on ``table`` at speeds V.
+
+    p-k with the options of the fit's own reference (:class:`flutter.FitAnalysis`: the spline
+    interpolation of the table).
+    """
+    opts = flutter.FitAnalysis().pk_options
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
-        ref = flutter.pk(system, table, V)
+        ref = flutter.pk(system, table, V, **opts)
         ss = flutter.state_space_eigen(system, model, V)
         kt = table.k
-        pk_model = flutter.pk(system, rfa.GAFTable(kt, model(1j * kt), table.reference_length), V)
+        pk_model = flutter.pk(system, rfa.GAFTable(kt, model(1j * kt), table.reference_length), V, **opts)
     fr, fm = flutter_point(ref), flutter_point(ss)
     dV = np.nan if fr is None or fm is None else fm[0] / fr[0] - 1
     dw = np.nan if fr is None or fm is None else fm[1] / fr[1] - 1

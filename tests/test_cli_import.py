@@ -64,7 +64,9 @@ def test_import_gives_the_same_flutter_point(goland, capsys):
     np.testing.assert_array_equal(system.K, goland["system"].K)
     assert system.density == goland["system"].density  # RHOREF x density ratio 1
     V0, w0 = goland["result"].flutter_point()
-    V1, w1 = flutter.pk(system, table, goland["V"]).flutter_point()
+    imported = flutter.pk(system, table, goland["V"])
+    assert imported.info["interpolation"]["method"] == "rational"
+    V1, w1 = imported.flutter_point()
     assert abs(V1 - V0) <= 1e-10 * V0 and abs(w1 - w0) <= 1e-10 * w0
     assert 130.0 < V0 < 145.0  # the Goland wing on strips: about 137 m/s
     # the system of the REAL EIGENVALUES table (7 digits) instead of KHH, MHH
@@ -100,6 +102,8 @@ def test_sweep_compare_f06(goland, capsys, tmp_path):
     assert abs(ds - V0) < 1e-5 * V0  # the speeds default to Nastran's velocities: the same sweep
     assert abs(nas - V0) < 2e-3 * V0  # interpolated on the printed summary
     assert "Nastran - double scanning:" in text
+    # the imported table goes through p-k's default interpolation, which says how accurate it is there
+    assert "interpolation of the table (rational" in text and "estimated error of the flutter point" in text
 
 
 def test_dlm_wing_round_trip_rigid_uncoupled_small_entries(tmp_path):

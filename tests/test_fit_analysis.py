@@ -30,7 +30,7 @@ def test_flutter_point_ignores_neutral_branches(nastran_like):
     roots = flutter.FitAnalysis().reference(system, table, V)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
-        res = flutter.pk(system, table, V)
+        res = flutter.pk(system, table, V, **flutter.FitAnalysis().pk_options)
     inplane = [j for j, label in enumerate(res.labels) if "(ip" in label]
     assert len(inplane) == 2
     ok = res.ok & (res.frequency > 0)

@@ -130,7 +130,7 @@ def test_flutter_point_is_pinned_exactly(goland):
         warnings.simplefilter("ignore", RuntimeWarning)  # one state does not meet the tolerances
         free = rfa.fit_for_flutter(table, system, V, max_states=1, max_reweights=0, pin_flutter=False)
         pinned = rfa.fit_for_flutter(table, system, V, max_states=1, max_reweights=0)
-        pk = flutter.pk(system, table, V).flutter_point()
+        pk = flutter.pk(system, table, V, **flutter.FitAnalysis().pk_options).flutter_point()  # the fit's reference
         ss = flutter.state_space_eigen(system, pinned.model, V).flutter_point()
     assert abs(free.kept.speed_error) > 1e-4
     assert np.isnan(free.kept.pinned) and pinned.kept.pinned > 0

@@ -62,7 +62,7 @@ def test_roots_satisfy_the_approximate_flutter_equation():
     for i, V in enumerate(res.velocity):
         for j, p in enumerate(res.p[i]):
             k = abs(p.imag) * s.reference_length / V
-            Pk, Qk = tab.interpolate_parts([k])
+            Pk, Qk = tab.interpolate_parts([k], method=res.info["interpolation"]["method"])
             Z = s.K + p * s.C + p**2 * s.M + s.dynamic_pressure(V) * (Pk[0] + p * s.reference_length / V * Qk[0])
             assert abs(np.linalg.det(Z)) < 1e-9 * abs(np.linalg.det(s.K))
     np.testing.assert_allclose(res.reduced_frequency, res.info["reduced_frequency"], rtol=1e-12)

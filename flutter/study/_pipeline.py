@@ -144,6 +144,13 @@ def _flutter_summary(res, case):
     }
     if div is not None:
         out["divergence_velocity"] = float(div)
+    if res.method == "pk":
+        info = res.info.get("interpolation", {})
+        onsets = res.info.get("interpolation_error") or []
+        out["interpolation"] = info.get("method")
+        out["interpolation_poles"] = [info[t]["n_poles"] for t in ("forward", "re", "im") if "n_poles" in info.get(t, {})]
+        first = min(onsets, key=lambda e: e["velocity"]) if onsets else None
+        out["interpolation_error"] = None if first is None else float(first["relative_error"])
     return out
 
 

@@ -102,6 +102,12 @@ def _case_section(res):
         f = res["flutter"][key]
         lines.append(f"| {label} | {_fmt(f['flutter_velocity'], 5)} | {_fmt(f['flutter_frequency'], 5)} | "
                      f"{f['unconverged_roots']} | {f['out_of_table_roots']} | {f['time_s']:.3f} |")
+    pk_err = res["flutter"]["pk"].get("interpolation_error")
+    if pk_err is not None:
+        poles = res["flutter"]["pk"].get("interpolation_poles") or []
+        how = res["flutter"]["pk"].get("interpolation") + (f", {'/'.join(map(str, poles))} poles" if poles else "")
+        lines += ["", f"Double scanning interpolates the table between its reduced frequencies ({how}); the "
+                      f"estimated interpolation error of its flutter point is {100 * pk_err:.2g} % (speed and frequency)."]
     lines += ["", "Damping factor a = -Re p / |Im p| (a < 0 grows); Nastran's PK damping g = 2 Re p / |Im p| = -2a."]
     for key, label in names.items():
         f = res["flutter"][key]

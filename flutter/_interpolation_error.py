@@ -1,0 +1,206 @@
+r"""How much a p-k flutter point owes to the interpolation of the table between its reduced frequencies.
+
+At a flutter point the double scanning is exact (p = iω), so the point solves the harmonic
+flutter equation (Eq. 37 on the imaginary axis)
+
+.. math::
+    D(V, \omega)\,x = 0, \qquad D = K + i\omega C - \omega^2 M + q_d\,A(i\omega c/V), \qquad
+    q_d = \tfrac12\rho V^2,
+
+with :math:`A(i\omega c/V) = F(\kappa) + i(\omega c/V)\,G(\kappa)`, :math:`\kappa = |\omega|c/V`, from
+the two parts p-k interpolates (Eq. 42-43; for complex systems the even and odd parts, so that
+a backward wave, ω < 0, sees :math:`A_n(-i\kappa)`). A change :math:`\delta A` of the
+interpolated matrix at :math:`\kappa` moves the flutter point, to first order, by
+:math:`(\delta V, \delta\omega)` with
+
+.. math::
+    \mu_V\,\delta V + \mu_\omega\,\delta\omega = -q_d\,\frac{y^H \delta A\, x}{y^H M x}
+    \quad\text{(real and imaginary parts)},
+
+where :math:`\mu` is the eigenvalue of :math:`M^{-1}D` through zero, x and y its right and left
+eigenvectors, and :math:`\mu_V, \mu_\omega` its derivatives (central differences of D).
+
+The change :math:`\delta A` that measures the interpolation error:
+
+* ``"rational"`` interpolant (:mod:`rfa._interpolation`): its difference to the next-best
+  candidate of the cross-validation (one pole less), times the ratio
+  :math:`\epsilon(n_p)/\epsilon(n_p - 1)` of their cross-validation errors. Where the error of
+  the rational part falls geometrically with the number of poles, as it does for attached-flow
+  aerodynamics, the change of the flutter point between the two candidates is the error of the
+  poorer one, and the ratio scales it to the chosen one. Only a refit without nodes sees the
+  error of a rational part between the nodes (the residual spline is exact at them), and the
+  cross-validation is such refits.
+* ``"spline"`` and ``"linear"``: the difference to the rational interpolant (much more accurate
+  on smooth tables, so the change is their error).
+
+The estimate is one relative number per flutter point, for speed and frequency alike:
+:math:`e = (\sum_t \max(|\delta V_t|/V, |\delta\omega_t|/|\omega|)^2)^{1/2}` over the tables t
+that are interpolated (one; two for complex systems).
+"""
+
+from __future__ import annotations
+
+import logging
+import warnings
+
+import numpy as np
+
+from rfa import INTERPOLATIONS
+
+__all__ = ["INTERPOLATIONS", "interpolation_errors", "interpolation_info", "FlutterSensitivity"]
+
+log = logging.getLogger("flutter.pk")
+
+
+class FlutterSensitivity:
+    """First-order change of a flutter point (V, omega) with the aerodynamic matrix at its reduced frequency.
+
+    Parameters
+    ----------
+    system : flutter.AeroelasticSystem
+    parts : callable
+        ``parts(k) -> (F, G)``, each (n, m, m): the stiffness and damping parts of p-k at k >= 0.
+    velocity : float
+    omega : float
+        Signed frequency (rad/s): < 0 for a backward wave of a complex system.
+    step : float
+        Relative step of the central differences.
+    """
+
+    def __init__(self, system, parts, velocity, omega, step=1e-6):
+        self.system, self.parts = system, parts
+        self.V, self.w = float(velocity), float(omega)
+        self.c = system.reference_length
+        self.k = abs(self.w) * self.c / self.V
+        M = system.M
+        D = self.matrix(self.V, self.w)
+        mu, X = np.linalg.eig(np.linalg.solve(M, D))
+        i = int(np.argmin(np.abs(mu)))
+        self.x = X[:, i]
+        mu_l, Y = np.linalg.eig(np.linalg.solve(M.conj().T, D.conj().T))  # y^H D = mu y^H M
+        self.y = Y[:, int(np.argmin(np.abs(mu_l - np.conj(mu[i]))))]
+        self.den = self.y.conj() @ M @ self.x
+        hV, hw = step * self.V, step * abs(self.w)
+        dV = (self._mu(self.matrix(self.V + hV, self.w)) - self._mu(self.matrix(self.V - hV, self.w))) / (2 * hV)
+        dw = (self._mu(self.matrix(self.V, self.w + hw)) - self._mu(self.matrix(self.V, self.w - hw))) / (2 * hw)
+        self.jacobian = np.array([[dV.real, dw.real], [dV.imag, dw.imag]])
+        self.residual = abs(mu[i]) / max(float(np.max(np.abs(mu))), np.finfo(float).tiny)
+
+    def matrix(self, V, w):
+        """D(V, omega), (m, m)."""
+        s = self.system
+        k = abs(w) * self.c / V
+        F, G = self.parts(np.array([k]))
+        qd = 0.5 * s.density * V**2
+        return s.K + 1j * w * s.C - w**2 * s.M + qd * (F[0] + 1j * (w * self.c / V) * G[0])
+
+    def _mu(self, D):
+        return (self.y.conj() @ D @ self.x) / self.den
+
+    def delta(self, dA):
+        """(dV, d omega) for a change ``dA`` (m, m) of A at the flutter reduced frequency; NaN if undetermined."""
+        qd = 0.5 * self.system.density * self.V**2
+        dmu = qd * (self.y.conj() @ dA @ self.x) / self.den
+        try:
+            dV, dw = np.linalg.solve(self.jacobian, -np.array([dmu.real, dmu.imag]))
+        except np.linalg.LinAlgError:
+            return np.nan, np.nan
+        return float(dV), float(dw)
+
+
+def interpolation_info(tables, method):
+    """What p-k interpolated: {"method", and per interpolated table its interpolant's info} (JSON-friendly)."""
+    names = {"re": "re", "im": "im"} if "re" in tables else {1: "forward"}
+    out = {"method": method}
+    for name, key in names.items():
+        info = dict(tables[name].interpolant(method).info)
+        info.pop("method", None)
+        if info:
+            out[key] = info
+    return out
+
+
+def _contributions(tables, method, k, direction):
+    """(name, dA) per interpolated table: the change of A(i omega c/V) that measures its interpolation error."""
+    kk = np.array([k])
+    names = ["re", "im"] if "re" in tables else [1]
+    out = []
+    for name in names:
+        interp = tables[name].interpolant(method)
+        if method == "rational":
+            alt, factor = interp.alternative()
+            if alt is None:  # no second candidate (a table of 3 k or fewer): compare with linear interpolation
+                alt, factor = tables[name].interpolant("linear"), 1.0
+                what = "linear"
+            else:
+                what = f"rational, {alt.n_poles} poles, x {factor:.3g}"
+        else:
+            alt, factor = tables[name].interpolant("rational"), 1.0
+            what = f"rational, {alt.n_poles} poles"
+        dv = factor * (alt.values(kk)[0] - interp.values(kk)[0])
+        if name == "im":
+            dv = 1j * (dv if direction > 0 else np.conj(dv))
+        elif name == "re" and direction < 0:
+            dv = np.conj(dv)
+        out.append((name, what, dv))
+    return out
+
+
+def interpolation_errors(system, parts, tables, method, result):
+    """Interpolation error estimate of every flutter onset of a p-k result (see the module notes).
+
+    The onsets are the damping crossings interpolated from the sweep (no re-solve: a
+    first-order estimate does not need the refined point; rounding noise of neutral roots
+    makes no crossing, see :mod:`flutter._results`).
+
+    Parameters
+    ----------
+    system : flutter.AeroelasticSystem
+    parts : callable
+        The p-k parts F(k), G(k) the result was computed with.
+    tables : dict
+        The solver's tables: {1: table} or, for complex systems, {1, -1, "re", "im"}.
+    method : str
+        The interpolation method.
+    result : FlutterResult
+
+    Returns
+    -------
+    list of dict
+        Per flutter onset: branch, label, velocity, frequency (rad/s) of the crossing
+        interpolated from the sweep (:meth:`FlutterResult.flutter_point` refines it), reduced_frequency,
+        relative_error, velocity_error, frequency_error (the relative error times V and
+        omega), and per interpolated table the first-order change (velocity_change,
+        frequency_change) it was measured from.
+    """
+    out = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        points = result.crossings(refine=False)
+    for point in points:
+        if not point.onset:
+            continue
+        direction = int(result.direction[point.branch])
+        w = direction * point.frequency
+        entry = dict(branch=int(point.branch), label=point.label, velocity=float(point.velocity),
+                     frequency=float(point.frequency))
+        try:
+            sens = FlutterSensitivity(system, parts, point.velocity, w)
+        except np.linalg.LinAlgError as exc:
+            log.warning("interpolation error at V = %g: %s", point.velocity, exc)
+            entry.update(relative_error=float("nan"), velocity_error=float("nan"), frequency_error=float("nan"))
+            out.append(entry)
+            continue
+        terms, parts_out = [], []
+        for name, what, dA in _contributions(tables, method, sens.k, direction):
+            dV, dw = sens.delta(dA)
+            rel = max(abs(dV) / point.velocity, abs(dw) / max(point.frequency, np.finfo(float).tiny))
+            terms.append(rel)
+            parts_out.append(dict(table="forward" if name == 1 else name, compared_with=what, velocity_change=dV,
+                                  frequency_change=dw))
+        e = float(np.sqrt(np.sum(np.square(terms))))
+        entry.update(reduced_frequency=float(sens.k), relative_error=e, velocity_error=e * point.velocity,
+                     frequency_error=e * point.frequency, terms=parts_out)
+        log.debug("interpolation error at V = %g: %.3g (relative)", point.velocity, e)
+        out.append(entry)
+    return out

@@ -1,0 +1,84 @@
+"""p-k on coarse tables: the interpolation default meets issue 17's targets and reports its error."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+import flutter
+import rfa
+from flutter._interpolation_error import FlutterSensitivity
+from flutter.cases import typical_section
+
+SECTION = dict(a=-0.2, x_theta=0.1, mu=20.0, r2=0.24, sigma=0.4)
+#: flutter point of the section's exact roots (Theodorsen), see studies/pk_interpolation.py
+V_EXACT, W_EXACT = 2.18391495927, 0.64898353681
+SPEEDS = np.linspace(1.5, 2.6, 45)
+
+
+def _pk(table, **options):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # the plunge root turns real beyond V = 2.25
+        return flutter.pk(typical_section(**SECTION).system, table, SPEEDS, **options)
+
+
+def _errors(res):
+    Vf, wf = res.flutter_point()
+    true = max(abs(Vf / V_EXACT - 1), abs(wf / W_EXACT - 1))
+    est = res.info["interpolation_error"][0]
+    assert np.isclose(est["velocity"], Vf, rtol=1e-3) and np.isclose(est["frequency"], wf, rtol=1e-3)
+    return Vf / V_EXACT - 1, wf / W_EXACT - 1, true, est["relative_error"]
+
+
+@pytest.mark.parametrize("nk, target", [(16, 1e-3), (8, 5e-3)])
+def test_coarse_section_tables_meet_the_targets_and_the_estimate_brackets_the_error(nk, target):
+    tab = typical_section(**SECTION).gaf(np.linspace(0.01, 3.0, nk))
+    res = _pk(tab)
+    assert res.info["interpolation"]["method"] == "rational" and res.info["interpolation"]["forward"]["n_poles"] >= 4
+    dV, dw, true, est = _errors(res)
+    assert abs(dV) < target and abs(dw) < target
+    assert true / 3 <= est <= 3 * true, (true, est)
+    # Loads Kernel's linear interpolation on the same table, and the spline of A''/k: much worse, and said so
+    for method, worst in (("linear", 0.08), ("spline", 0.2)):
+        dV, dw, true, est = _errors(_pk(tab, interpolation=method))
+        assert 3 * target < true < worst and true / 3 <= est <= 3 * true, (method, true, est)
+
+
+def test_linear_interpolation_reproduces_the_loads_kernel_figure():
+    dV, dw, true, est = _errors(_pk(typical_section(**SECTION).gaf(np.linspace(0.01, 3.0, 16)),
+                                    interpolation="linear"))
+    assert -0.0070 < dV < -0.0063  # -0.67 % in the design notes
+
+
+def test_dense_tables_are_unchanged():
+    tab = typical_section(**SECTION).gaf(np.linspace(0.01, 3.0, 100))
+    points = {m: _pk(tab, interpolation=m).flutter_point() for m in ("rational", "spline")}
+    for Vf, wf in points.values():
+        assert abs(Vf / V_EXACT - 1) < 5e-5 and abs(wf / W_EXACT - 1) < 2e-4
+
+
+def test_first_order_sensitivity_against_a_perturbed_table():
+    """dA = B + i k C (B, C real) is exact for the spline of A' and A''/k: compare with p-k re-solved."""
+    case = typical_section(**SECTION)
+    k = np.linspace(0.0, 2.0, 81)
+    tab = case.gaf(k)
+    rng = np.random.default_rng(0)
+    B, C = 1e-4 * rng.standard_normal((2, 2, 2)) * np.abs(tab.A).max()
+    moved = rfa.GAFTable(k, tab.A + B[None] + 1j * k[:, None, None] * C[None], reference_length=1.0)
+    V0, w0 = _pk(tab, interpolation="spline").flutter_point()
+    V1, w1 = _pk(moved, interpolation="spline").flutter_point()
+    sens = FlutterSensitivity(case.system, lambda kk: tab.interpolate_parts(kk, method="spline", bounds="extrapolate"),
+                              V0, w0)
+    assert sens.residual < 1e-9
+    dV, dw = sens.delta(B + 1j * sens.k * C)
+    assert abs(V1 - V0) > 1e-5
+    np.testing.assert_allclose([dV, dw], [V1 - V0, w1 - w0], rtol=2e-3)
+    # the backward root of a real system is the conjugate: same speed change, opposite frequency change
+    back = FlutterSensitivity(case.system, lambda kk: tab.interpolate_parts(kk, method="spline", bounds="extrapolate"),
+                              V0, -w0)
+    np.testing.assert_allclose(back.delta(B - 1j * sens.k * C), [dV, -dw], rtol=1e-5)
+
+
+def test_bad_interpolation_name_is_refused():
+    with pytest.raises(ValueError, match="interpolation must be one of 'rational', 'spline', 'linear'"):
+        _pk(typical_section(**SECTION).gaf(np.linspace(0.01, 3.0, 8)), interpolation="cubic")
