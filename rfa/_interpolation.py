@@ -37,8 +37,9 @@ interpolant takes 0.1-2 s to build (more candidates for tables that need more po
 built once per table object (:meth:`rfa.GAFTable.interpolant`).
 
 Outside the table: the rational part is evaluated as it is (it has the right limits), the
-residual spline is held (real part constant, imaginary part proportional to k) below the
-first tabulated k and continued linearly above the last; the spline and linear schemes as
+residual spline is continued below the first tabulated k with an even real part (quadratic
+in k^2 through the first two nodes, as the spline of the table) and an imaginary part
+proportional to k, and linearly above the last; the spline and linear schemes as
 described in :class:`rfa.GAFTable`.
 
 References
@@ -164,7 +165,14 @@ class LinearInterpolant(_Interpolant):
 
 
 class _ResidualSpline:
-    """Cubic spline of a complex residual r(k_j): held below k_1 (Re constant, Im proportional to k), linear above."""
+    r"""Cubic spline of a complex residual r(k_j), continued outside the nodes.
+
+    Below :math:`k_1`: the real part as an even function of k, :math:`\Re r(k_1) + \beta(k^2 -
+    k_1^2)` through the first two nodes (a real-mode table's A' is even in k: continuing it
+    with odd terms gives A'(0) wrong, which makes the rigid plunge of a table starting at
+    k = 0.001 a growing root, see :class:`rfa.GAFTable`), the imaginary part proportional to
+    k. Above the last node: linear with the end slope.
+    """
 
     def __init__(self, k, r):
         self.k = k
@@ -172,6 +180,7 @@ class _ResidualSpline:
         self.re = make_interp_spline(k, r.real, k=deg, axis=0) if k.size > 1 else None
         self.im = make_interp_spline(k, r.imag, k=deg, axis=0) if k.size > 1 else None
         self.r0 = r[0]
+        self.beta = (r[1].real - r[0].real) / (k[1] ** 2 - k[0] ** 2) if k.size > 1 else 0.0 * r[0].real
 
     def values(self, k, derivative=False):
         """r(k), or dr/dk with ``derivative``, shape (n, m, m) complex."""
@@ -188,11 +197,11 @@ class _ResidualSpline:
             out[above] += (k[above] - hi)[:, None, None] * (self.re(hi, 1) + 1j * self.im(hi, 1))[None]
         below = k < lo
         if below.any():
-            r_lo = self.re(lo) + 1j * self.im(lo)
+            kb = k[below][:, None, None]
             if derivative:
-                out[below] = 1j * (r_lo.imag / lo)[None]
+                out[below] = 2 * kb * self.beta[None] + 1j * (self.r0.imag / lo)[None]
             else:
-                out[below] = r_lo.real[None] + 1j * (k[below] / lo)[:, None, None] * r_lo.imag[None]
+                out[below] = self.r0.real[None] + (kb**2 - lo**2) * self.beta[None] + 1j * (kb / lo) * self.r0.imag[None]
         return out
 
 
