@@ -12,10 +12,12 @@ that ``flutter --help`` answers at once.
 from __future__ import annotations
 
 import argparse
+import atexit
+import gc
 import sys
 from pathlib import Path
 
-__all__ = ["main", "build_parser"]
+__all__ = ["main", "build_parser", "run_interruptible"]
 
 EXIT_INPUT, EXIT_SOLVER, EXIT_INTERRUPT = 2, 1, 130
 
@@ -651,13 +653,51 @@ def main(argv=None):
         print("flutter: interrupted", file=sys.stderr)
         return EXIT_INTERRUPT
     name = f"flutter {args.command}"
+    return run_interruptible(name, _run, args, name)
+
+
+def run_interruptible(name, func, *args):
+    """``func(*args)`` as the body of a command: Ctrl-C ends it with one line and exit status 130.
+
+    The ``flutter`` commands and the scripts of ``studies/`` run through this. On
+    ``KeyboardInterrupt`` it prints ``NAME: interrupted`` on stderr and returns 130 (what a
+    shell reports for a job stopped by Ctrl-C); the clean-up has run by then in ``finally``
+    blocks (temporary files removed, worker processes stopped). CasADi's own
+    ``KeyboardInterruptException`` warning is dropped from stderr meanwhile. After an
+    interrupt the interpreter's last garbage collections at exit are skipped
+    (:func:`gc.freeze` at exit): with Dask and SciPy loaded they take up to a second on a
+    loaded machine, and the process is ending anyway.
+
+    Parameters
+    ----------
+    name : str
+        What the line names, e.g. ``"flutter fit"`` or ``"compare_rfa.py"``.
+    func : callable
+    *args
+        Passed to ``func``.
+
+    Returns
+    -------
+    int or object
+        What ``func`` returned (its exit status), or 130 when interrupted.
+
+    Examples
+    --------
+    A study script ends with::
+
+        if __name__ == "__main__":
+            sys.exit(run_interruptible("compare_rfa.py", main))
+    """
     stderr = sys.stderr
     sys.stderr = _DropCasadiInterruptWarning(stderr)
     try:
-        return _run(args, name)
+        return func(*args)
     except KeyboardInterrupt:  # the clean-up (temporary files, worker processes) has run in finally blocks
         sys.stderr.release()
         print(f"{name}: interrupted", file=stderr)
+        # the process is about to end: at exit, skip the interpreter's last collections of every object
+        # (0.5-1 s of a 2 s budget on a loaded machine with Dask and SciPy imported; nothing is left to clean)
+        atexit.register(gc.freeze)
         return EXIT_INTERRUPT
     finally:
         if isinstance(sys.stderr, _DropCasadiInterruptWarning):

@@ -124,4 +124,6 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from flutter.cli import run_interruptible  # Ctrl-C: one line, exit status 130
+
+    sys.exit(run_interruptible("pole_selection.py", main))

@@ -3,9 +3,11 @@
 Each execution leaves a marker file ``<marker_dir>/<tag>-<uuid>.run`` so the tests count
 how many times every task really ran, across processes and restarts.
 
-Run as a script it is a small study to be killed on purpose::
+Run as a script it is a small study to be killed or interrupted on purpose::
 
-    python tests/_parallel_tasks.py OUT_DIR MARKER_DIR N_TASKS SLEEP SCHEDULER
+    python tests/_parallel_tasks.py OUT_DIR MARKER_DIR N_TASKS SLEEP SCHEDULER [GATE]
+
+(``square`` tasks; with GATE, ``gated_square`` tasks held by the file GATE.)
 """
 
 import os
@@ -52,6 +54,17 @@ def square(x, marker_dir=None, sleep=0.0):
     """x**2, slowly if asked."""
     _mark(marker_dir, f"x{x}")
     time.sleep(sleep)
+    return x * x
+
+
+def gated_square(x, marker_dir, gate, free=2):
+    """x**2; the tasks with x >= ``free`` first wait while the file ``gate`` exists (at most 120 s)."""
+    _mark(marker_dir, f"x{x}")
+    deadline = time.monotonic() + 120
+    while x >= free and Path(gate).exists():
+        if time.monotonic() > deadline:
+            raise TimeoutError(f"the gate {gate} was not opened in 120 s")
+        time.sleep(0.02)
     return x * x
 
 
@@ -103,13 +116,18 @@ def main(argv):
     import _parallel_tasks  # the importable module, not __main__, so workers can load the function
     from flutter.parallel import run_tasks
 
-    out_dir, marker_dir, n_tasks, sleep, scheduler = argv
+    out_dir, marker_dir, n_tasks, sleep, scheduler, *gate = argv
     scheduler = None if scheduler == "dask" else scheduler
-    run_tasks(_parallel_tasks.square, study_tasks(int(n_tasks)), out_dir,
-              shared=dict(marker_dir=marker_dir, sleep=float(sleep)), scheduler=scheduler,
+    if gate:
+        func, shared = _parallel_tasks.gated_square, dict(marker_dir=marker_dir, gate=gate[0])
+    else:
+        func, shared = _parallel_tasks.square, dict(marker_dir=marker_dir, sleep=float(sleep))
+    run_tasks(func, study_tasks(int(n_tasks)), out_dir, shared=shared, scheduler=scheduler,
               n_workers=2 if scheduler is None else None, progress=False)
     print("finished", os.getpid())
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    from flutter.cli import run_interruptible
+
+    sys.exit(run_interruptible("_parallel_tasks.py", main, sys.argv[1:]))

@@ -278,3 +278,23 @@ def test_ctrl_c_stops_the_study_at_once_and_keeps_the_previous_report(tmp_path, 
     assert (old / "report.md").read_text() == "previous report\n"
     assert sorted(p.name for p in old.iterdir()) == ["report.md", "results.json"]
     assert [p.name for p in tmp_path.iterdir()] == ["report"]  # no temporary folder left
+
+
+def test_run_interruptible_one_line_and_130_on_ctrl_c(capsys, monkeypatch):
+    """The shared handler of the commands and the study scripts (flutter.cli.run_interruptible)."""
+    import gc
+
+    from flutter import cli
+
+    at_exit = []
+    monkeypatch.setattr(cli.atexit, "register", at_exit.append)
+    assert cli.run_interruptible("study.py", lambda a, b: a + b, 2, 3) == 5  # what the body returns
+    assert at_exit == []
+
+    def interrupted():
+        sys.stderr.write('CasADi - 2026-12-16 WARNING("KeyboardInterruptException") [.../casadi.cpp]\n')  # dropped
+        raise KeyboardInterrupt
+
+    assert cli.run_interruptible("study.py", interrupted) == 130
+    assert capsys.readouterr().err == "study.py: interrupted\n"
+    assert at_exit == [gc.freeze]  # the last collections at exit skipped

@@ -99,42 +99,208 @@ def _wait_for(predicate, timeout, proc):
         time.sleep(0.05)
 
 
+def _start(argv):
+    """``python ARGV`` in a session of its own (the test signals its process group), stderr as bytes."""
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(HERE.parent), os.environ.get("PYTHONPATH", "")])}
+    return subprocess.Popen(
+        [sys.executable, *map(str, argv)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env,
+        start_new_session=True,
+        # Python's own SIGINT handler, even when the suite runs with SIGINT ignored (a shell's background job)
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+
+
+def _start_study(out, markers, n_tasks, sleep, scheduler="dask", gate=None):
+    """tests/_parallel_tasks.py as a study script (``square`` tasks, or ``gated_square`` with ``gate``)."""
+    return _start([HERE / "_parallel_tasks.py", out, markers, n_tasks, sleep, scheduler] + ([gate] if gate else []))
+
+
+def _lines(stderr):
+    """The lines of ``stderr`` (bytes) but a progress bar's (redrawn after a carriage return)."""
+    return [ln for ln in stderr.decode(errors="replace").split("\n") if ln and "\r" not in ln]
+
+
+def _finished(task_dir):
+    return {p.name: p.read_bytes() for p in task_dir.glob("*.json")}
+
+
+def _assert_resumes(out, markers, done, func, tasks, shared, scheduler):
+    """A new run reuses the results ``done`` before the stop (files untouched) and runs each other task once."""
+    runs_before = {key: T.count_runs(markers, f"x{kw['x']}") for key, kw in tasks.items()}
+    res = run_tasks(func, tasks, out, shared=shared, scheduler=scheduler, progress=False)
+    assert res.ok and sorted(res) == sorted(tasks)
+    task_dir = out / "tasks"
+    for key, kw in tasks.items():
+        assert res[key] == kw["x"] ** 2
+        runs_after = T.count_runs(markers, f"x{kw['x']}")
+        file = Path(res.records[key]["file"]).name
+        if file in done:  # finished before the stop: not run again, file untouched
+            assert key in res.reused and runs_after == runs_before[key] == 1
+            assert (task_dir / file).read_bytes() == done[file]
+        else:  # unfinished (maybe started) before the stop: run exactly once more
+            assert key in res.computed and runs_after == runs_before[key] + 1
+    assert len(res.reused) == len(done)
+
+    again = run_tasks(func, tasks, out, shared=shared, scheduler="serial", progress=False)
+    assert again.computed == [] and len(again.reused) == len(tasks)
+
+
 def test_interrupted_study_resumes_without_recomputing(tmp_path, client):
     out, markers = tmp_path / "study", tmp_path / "markers"
     markers.mkdir()
     n_tasks, sleep = 12, 0.4
-    proc = subprocess.Popen(
-        [sys.executable, str(HERE / "_parallel_tasks.py"), str(out), str(markers), str(n_tasks), str(sleep), "dask"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, start_new_session=True,
-    )
+    proc = _start_study(out, markers, n_tasks, sleep)
     task_dir = out / "tasks"
     try:
         _wait_for(lambda: task_dir.is_dir() and len(list(task_dir.glob("t*.json"))) >= 3, 90, proc)
     finally:
         os.killpg(proc.pid, signal.SIGKILL)  # the study, its scheduler and its worker processes
         proc.communicate()
-    done = {p.name: p.read_bytes() for p in task_dir.glob("t*.json")}
+    done = _finished(task_dir)
     assert 3 <= len(done) < n_tasks, "the study must be killed half-way"
-    runs_before = {key: T.count_runs(markers, f"x{kw['x']}") for key, kw in T.study_tasks(n_tasks).items()}
+    _assert_resumes(out, markers, done, T.square, T.study_tasks(n_tasks),
+                    dict(marker_dir=str(markers), sleep=sleep), client)
 
-    res = run_tasks(T.square, T.study_tasks(n_tasks), out, shared=dict(marker_dir=str(markers), sleep=sleep),
-                    scheduler=client, progress=False)
-    assert res.ok and len(res) == n_tasks
-    assert sorted(res) == sorted(T.study_tasks(n_tasks))
-    for key, kw in T.study_tasks(n_tasks).items():
-        assert res[key] == kw["x"] ** 2
-        runs_after = T.count_runs(markers, f"x{kw['x']}")
-        file = Path(res.records[key]["file"]).name
-        if file in done:  # finished before the kill: not run again, file untouched
-            assert key in res.reused and runs_after == runs_before[key] == 1
-            assert (task_dir / file).read_bytes() == done[file]
-        else:  # unfinished (maybe started) before the kill: run exactly once more
-            assert key in res.computed and runs_after == runs_before[key] + 1
-    assert len(res.reused) == len(done)
 
-    again = run_tasks(T.square, T.study_tasks(n_tasks), out, shared=dict(marker_dir=str(markers), sleep=sleep),
-                      scheduler="serial", progress=False)
-    assert again.computed == [] and len(again.reused) == n_tasks
+def _group(pgid):
+    """{pid: (state, command line)} of the processes of a process group (Linux /proc)."""
+    found = {}
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / "stat").read_text()
+            cmdline = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace").strip()
+        except OSError:  # ended meanwhile
+            continue
+        fields = stat[stat.rindex(")") + 2:].split()  # state, ppid, pgrp, ...
+        if int(fields[2]) == pgid:
+            found[int(entry.name)] = (fields[0], cmdline)
+    return found
+
+
+def _alive(pgid, but=()):
+    """The live processes of a group, except those whose command line holds a string of ``but``.
+
+    Not alive: a zombie, and a process whose command line is empty (it is exiting: its memory
+    is released; e.g. Python's resource tracker ending when it sees the study gone).
+    """
+    return {pid: cmd for pid, (state, cmd) in _group(pgid).items()
+            if state != "Z" and cmd and not any(b in cmd for b in but)}
+
+
+def _interrupt(proc, to):
+    """SIGINT as a terminal's Ctrl-C sends it (``"group"``: the study and its workers) or to the study alone;
+    returns (seconds to the end of the study process, its stderr)."""
+    t0 = time.monotonic()
+    if to == "group":
+        os.killpg(proc.pid, signal.SIGINT)
+    else:
+        proc.send_signal(signal.SIGINT)
+    try:
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.communicate()
+    return time.monotonic() - t0, err
+
+
+def _assert_nothing_left(pgid, workers):
+    """The worker processes were killed and reaped by the study; Python's resource tracker ends just after it."""
+    assert _alive(pgid, but=["resource_tracker"]) == {}
+    assert not any(pid in _group(pgid) for pid in workers)
+    deadline = time.monotonic() + 30  # the tracker ends once it sees the study gone
+    while _alive(pgid) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert _alive(pgid) == {}
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+@pytest.mark.parametrize("to", ["group", pytest.param("parent", marks=pytest.mark.slow)])
+def test_ctrl_c_stops_a_dask_study_in_one_line_and_it_resumes(tmp_path, to):
+    """Ctrl-C while two tasks run on the local cluster and two results are stored.
+
+    The two running tasks are held by a gate file for up to 120 s, so a study that waited for
+    them could not end in time. Exit status 130, one line on stderr (no Dask traceback or
+    log), the worker processes gone, the stored results kept (files untouched, no partial
+    file), and a new run computes only the four tasks not stored. The bound on the time is
+    loose (loaded machine); the 2 s target is measured by studies/interrupt_benchmark.py.
+    """
+    out, markers, gate = tmp_path / "study", tmp_path / "markers", tmp_path / "gate"
+    markers.mkdir()
+    gate.touch()
+    n_tasks = 6  # x = 0, 1 free; x = 2 .. 5 held
+    proc = _start_study(out, markers, n_tasks, 0, gate=gate)
+    task_dir = out / "tasks"
+    held = lambda: sum(T.count_runs(markers, f"x{x}") for x in range(2, n_tasks))  # noqa: E731
+    try:
+        _wait_for(lambda: task_dir.is_dir() and len(_finished(task_dir)) == 2 and held() == 2, 120, proc)
+    except BaseException:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        raise
+    done = _finished(task_dir)
+    workers = [pid for pid, cmd in _alive(proc.pid).items() if "spawn_main" in cmd]
+    assert len(workers) == 2, _group(proc.pid)
+    elapsed, err = _interrupt(proc, to)
+    assert proc.returncode == 130, err
+    assert _lines(err) == ["_parallel_tasks.py: interrupted"], err
+    assert elapsed < 10, "the study waited for its running tasks"
+    _assert_nothing_left(proc.pid, workers)
+    assert _finished(task_dir) == done and sorted(done) == sorted(p.name for p in task_dir.iterdir())
+    assert not list(out.glob(".*.tmp"))
+    gate.unlink()
+    _assert_resumes(out, markers, done, T.gated_square, T.study_tasks(n_tasks),
+                    dict(marker_dir=str(markers), gate=str(gate)), "serial")
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_ctrl_c_while_the_cluster_starts(tmp_path):
+    """SIGINT to the group while the local cluster starts its workers: one line, exit 130, nothing left."""
+    out, markers = tmp_path / "study", tmp_path / "markers"
+    markers.mkdir()
+    proc = _start_study(out, markers, 4, 0.4)
+    try:
+        # the resource tracker is started just before the cluster, which spawns its workers next
+        _wait_for(lambda: any("resource_tracker" in cmd for cmd in _alive(proc.pid).values()), 120, proc)
+    except BaseException:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        raise
+    time.sleep(0.3)
+    _, err = _interrupt(proc, "group")
+    assert proc.returncode == 130, err
+    assert _lines(err) == ["_parallel_tasks.py: interrupted"], err
+    _assert_nothing_left(proc.pid, [])
+
+
+@pytest.mark.slow  # 10-40 s (imports, a local cluster, a first fit): a study script as users run it
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_ctrl_c_stops_a_study_script(tmp_path):
+    """studies/compare_rfa.py (fits on a local cluster, Ctrl-C by the shared handler of flutter.cli) stopped
+    by a Ctrl-C once its first fit is stored: exit 130, its one line (beside its progress bar), no worker left,
+    the stored fit kept."""
+    out = tmp_path / "out"
+    proc = _start([HERE.parent / "studies" / "compare_rfa.py", "--quick", "--cases", "section", "--out", out])
+    task_dir = out / "tasks_quick" / "tasks"
+    try:
+        _wait_for(lambda: task_dir.is_dir() and _finished(task_dir), 180, proc)
+    except BaseException:
+        os.killpg(proc.pid, signal.SIGKILL)
+        proc.communicate()
+        raise
+    time.sleep(0.2)  # the next fits under way
+    done = _finished(task_dir)
+    workers = [pid for pid, cmd in _alive(proc.pid).items() if "spawn_main" in cmd]
+    elapsed, err = _interrupt(proc, "group")
+    assert proc.returncode == 130, err
+    assert _lines(err) == ["compare_rfa.py: interrupted"], err
+    assert elapsed < 10
+    _assert_nothing_left(proc.pid, workers)
+    assert len(done) >= 1 and {n: b for n, b in _finished(task_dir).items() if n in done} == done
+    assert all(json.loads(b)["task_hash"] for b in done.values())
+    assert not list(out.rglob(".*.tmp"))
 
 
 def test_mismatched_study_is_refused(tmp_path):
@@ -272,3 +438,4 @@ def test_out_dir_is_a_file(tmp_path):
     f.write_text("x")
     with pytest.raises(ValueError, match="not a folder"):
         run_tasks(T.square, {0: dict(x=1)}, f, scheduler="serial", progress=False)
+

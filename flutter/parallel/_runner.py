@@ -7,10 +7,12 @@ started again with the same arguments computes only what is missing.
 
 from __future__ import annotations
 
+import contextlib
 import datetime
 import json
 import logging
 import os
+import queue
 import re
 import socket
 import time
@@ -24,6 +26,7 @@ from rfa.io import atomic_write
 
 from . import _store
 from ._fingerprint import callable_name, canonical, digest
+from ._local import LocalStudyCluster, quiet_logs, sigint_deferred
 
 __all__ = ["run_tasks", "StudyResults", "TaskFailure", "StudyError", "TaskFailureWarning", "MANIFEST"]
 
@@ -254,48 +257,67 @@ def _run_serial(func, pending, shared, retries, record):
         record(key, _execute(func, kwargs, shared, retries))
 
 
-def _run_dask(func, pending, shared, retries, record, scheduler, n_workers, study_hash):
-    from distributed import Client, LocalCluster, as_completed
+def _close_quietly(client):
+    """Close a client of this call's own (an interrupt, a lost scheduler: nothing more to report)."""
+    with sigint_deferred(), quiet_logs(), contextlib.suppress(Exception):
+        client.close(timeout=2)
 
-    own_client = cluster = None
-    if scheduler is None:
-        n = n_workers or max(1, min(os.cpu_count() or 1, len(pending)))
-        log.info("starting a local Dask cluster of %d worker processes", n)
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.WARNING)
-        client = own_client = Client(cluster)
-    elif isinstance(scheduler, str):
-        log.info("connecting to the Dask scheduler at %s", scheduler)
-        try:
-            client = own_client = Client(scheduler, timeout="30s")
-        except (OSError, TimeoutError) as exc:
-            raise ValueError(f"scheduler: cannot connect to the Dask scheduler at {scheduler!r}: {exc}") from None
-    else:
-        client = scheduler
-    futures = {}
-    try:
-        shared_arg = client.scatter(shared, broadcast=True) if shared else {}
-        name = callable_name(func).rsplit(".", 1)[-1]
-        for i, (key, kwargs) in enumerate(pending):
-            fut = client.submit(_execute, func, kwargs, shared_arg, retries, pure=False,
-                                key=f"{name}-{study_hash[:8]}-{i}-{time.monotonic_ns()}")
-            futures[fut] = key
-        for fut in as_completed(futures):
-            key = futures.pop(fut)
+
+def _run_dask(func, pending, shared, retries, record, scheduler, n_workers, study_hash):
+    """Run ``pending`` on Dask, ``record`` each outcome as it arrives (in this thread).
+
+    A Ctrl-C while the tasks run is noted, not raised where it lands (see
+    :func:`~flutter.parallel._local.sigint_deferred`): the loop waits for the next finished
+    task at most 0.1 s at a time and raises ``KeyboardInterrupt`` between two results, so a
+    result received is stored whole and the interrupt is never lost inside Dask.
+    """
+    from distributed import Client
+
+    with contextlib.ExitStack() as stack:
+        # starting or connecting: Dask's own handling of an interrupt (its waits end on it)
+        if scheduler is None:
+            n = n_workers or max(1, min(os.cpu_count() or 1, len(pending)))
+            client = stack.enter_context(LocalStudyCluster(n))
+        elif isinstance(scheduler, str):
+            log.info("connecting to the Dask scheduler at %s", scheduler)
             try:
-                outcome = fut.result()
-            except Exception as exc:  # the worker died or the task could not be shipped
-                outcome = dict(ok=False, error_type=f"{type(exc).__module__}.{type(exc).__qualname__}",
-                               message=str(exc), traceback=traceback.format_exc(), attempts=1, elapsed=float("nan"),
-                               worker="?")
-            record(key, outcome)
-    finally:
-        for fut in list(futures):
-            fut.cancel()
-        if own_client is not None:
-            own_client.close()
-        if cluster is not None:
-            cluster.close()
+                client = Client(scheduler, timeout="30s", set_as_default=False)
+            except (OSError, TimeoutError) as exc:
+                raise ValueError(f"scheduler: cannot connect to the Dask scheduler at {scheduler!r}: {exc}") from None
+            stack.callback(_close_quietly, client)
+        else:
+            client = scheduler
+        futures, finished = {}, queue.SimpleQueue()
+        with sigint_deferred() as interrupt:
+            try:
+                shared_arg = client.scatter(shared, broadcast=True) if shared else {}
+                name = callable_name(func).rsplit(".", 1)[-1]
+                for i, (key, kwargs) in enumerate(pending):
+                    interrupt.check()
+                    fut = client.submit(_execute, func, kwargs, shared_arg, retries, pure=False,
+                                        key=f"{name}-{study_hash[:8]}-{i}-{time.monotonic_ns()}")
+                    futures[fut] = key
+                    fut.add_done_callback(finished.put)  # called in a thread of Dask's
+                while futures:
+                    interrupt.check()
+                    try:
+                        fut = finished.get(timeout=0.1)
+                    except queue.Empty:
+                        continue
+                    key = futures.pop(fut)
+                    try:
+                        outcome = fut.result()
+                    except Exception as exc:  # the worker died or the task could not be shipped
+                        outcome = dict(ok=False, error_type=f"{type(exc).__module__}.{type(exc).__qualname__}",
+                                       message=str(exc), traceback=traceback.format_exc(), attempts=1,
+                                       elapsed=float("nan"), worker="?")
+                    record(key, outcome)
+            finally:
+                # interrupted or failed: drop the tasks not finished from the caller's client, in one message
+                # (a client of this call's own drops them as it closes; its local workers are killed)
+                if futures and client is scheduler:
+                    with contextlib.suppress(Exception):
+                        client.cancel(list(futures))
 
 
 # ----------------------------------------------------------------------------- the runner
@@ -366,6 +388,14 @@ def run_tasks(func, tasks, out_dir, *, shared=None, scheduler=None, n_workers=No
     Results are written by the calling process as tasks finish (workers need no shared
     file system). The result files are the study's state: a run killed at any moment
     loses at most the tasks that were executing, and the next run recomputes only those.
+
+    Ctrl-C raises ``KeyboardInterrupt`` within about 0.1 s, between two stored results
+    (a result received is written whole). The worker processes of the local cluster do
+    not receive the terminal's Ctrl-C; on the interrupt they are killed at once, with
+    their running tasks, and the cluster is stopped without a word from Dask. With a
+    scheduler of the caller's, the tasks not finished are cancelled. A script ending with
+    ``sys.exit(flutter.cli.run_interruptible(NAME, main))`` then stops with one line and
+    exit status 130.
 
     Examples
     --------
@@ -465,6 +495,10 @@ def run_tasks(func, tasks, out_dir, *, shared=None, scheduler=None, n_workers=No
                disable=not progress or not pending, dynamic_ncols=True)
 
     def record(key, outcome):
+        with sigint_deferred():  # a result received is written whole before a Ctrl-C stops the study
+            _record(key, outcome)
+
+    def _record(key, outcome):
         entry = entry_of[key]
         stem = entry["file"]
         meta = dict(key=entry["key"], task_hash=entry["hash"], function=func_name, attempts=outcome["attempts"],
