@@ -8,8 +8,8 @@ processes) or to the study process alone. It records
   the study process (the target is 2 s),
 - its exit status (130 expected) and the lines it printed on stderr but its progress bar (one
   expected),
-- the processes of its session still alive when it has ended (none; Python's resource tracker,
-  ending by itself just after, is not counted) and 2 s later (none),
+- the processes of its session still alive when it has ended (``left``: none; Python's resource
+  tracker, ending by itself just after, is not counted) and 2 s later (``later``: none),
 - the hidden temporary files left (none),
 
 and then whether the results stored before the signal are kept: a second run of a Dask study
@@ -76,10 +76,15 @@ def _child(out, n_tasks, sleep, scheduler):
 
 # ---------------------------------------------------------------------------- the parent side
 def _session(sid):
-    """Command lines of the live processes of session ``sid`` (an empty command line: exiting)."""
+    """Command lines of the live processes of session ``sid``.
+
+    Not counted: zombies, and processes without a command line (``ps`` shows ``[name]``: exiting,
+    their memory released; e.g. Python's resource tracker ending once the study is gone).
+    """
     ps = subprocess.run(["ps", "--sid", str(sid), "-o", "stat=,args="], capture_output=True, text=True)
     rows = [line.strip().split(None, 1) for line in ps.stdout.splitlines() if line.strip()]
-    return [row[1] for row in rows if len(row) == 2 and not row[0].startswith("Z")]
+    return [row[1] for row in rows if len(row) == 2 and not row[0].startswith("Z")
+            and not (row[1].startswith("[") and row[1].endswith("]"))]
 
 
 def _stored(folder):
@@ -190,7 +195,8 @@ def one_run(name, moment, to, timeout=300):
         lines = [ln for ln in text.split("\n") if ln and "\r" not in ln]  # a progress bar redraws after \r
         partial = [str(p.relative_to(tmp)) for p in tmp.rglob(".*.tmp")]
         kept = scenario.kept(env, timeout)
-        return dict(elapsed=elapsed, said=said, code=proc.returncode, lines=lines, left=left_at_exit + left_later,
+        return dict(elapsed=elapsed, said=said, code=proc.returncode, lines=lines, left=left_at_exit,
+                    left_later=left_later,
                     partial=partial, stored=stored, load=load, kept=kept)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
@@ -218,7 +224,7 @@ def main(argv=None):
           "line (median), 'end' to the end of the study process (median, max); 'kept': the results stored "
           "before the signal intact (and reused by a new run); load: 1-min load average at the signals\n")
     print(f"{'scenario':13s} {'moment':8s} {'SIGINT to':9s} {'line':>5s} {'end':>5s} {'max':>5s} {'exit':>5s} "
-          f"{'lines':>5s} {'left':>4s} {'tmp':>3s} {'stored':>6s} {'kept':>5s} {'load':>9s}")
+          f"{'lines':>5s} {'left':>4s} {'later':>5s} {'tmp':>3s} {'stored':>6s} {'kept':>5s} {'load':>9s}")
     for name, moment, to in cases:
         runs = [one_run(name, moment, to) for _ in range(args.runs)]
         for r in runs:
@@ -235,11 +241,14 @@ def main(argv=None):
         stored = "/".join(map(str, sorted({r["stored"] for r in runs})))
         print(f"{name:13s} {moment:8s} {to:9s} {statistics.median(r['said'] for r in runs):5.2f} "
               f"{statistics.median(times):5.2f} {max(times):5.2f} {codes:>5s} {nlines:>5s} "
-              f"{max(len(r['left']) for r in runs):4d} {sum(len(r['partial']) for r in runs):3d} {stored:>6s} "
+              f"{max(len(r['left']) for r in runs):4d} {max(len(r['left_later']) for r in runs):5d} "
+              f"{sum(len(r['partial']) for r in runs):3d} {stored:>6s} "
               f"{kept:>2d}/{len(runs):<2d} {min(loads):4.1f}-{max(loads):<4.1f}")
         for r in runs:
-            if len(r["lines"]) != 1 or r["code"] != 130 or r["left"] or r["partial"] or r["kept"] != "yes":
-                print(f"    stderr {r['lines'][-6:]}; left {r['left']}; tmp {r['partial']}; kept {r['kept']}")
+            if len(r["lines"]) != 1 or r["code"] != 130 or r["left"] or r["left_later"] or r["partial"] \
+                    or r["kept"] != "yes":
+                print(f"    stderr {r['lines'][-6:]}; left {r['left']}, later {r['left_later']}; tmp {r['partial']}; "
+                      f"kept {r['kept']}")
     return 0
 
 
