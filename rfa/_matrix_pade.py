@@ -19,7 +19,8 @@ state per lag, :math:`n_s = \sum_j n_j`: :math:`D = [\dots a_{jl} \dots]`,
 The cost J of Appendix A separates by columns, :math:`J^2 = \sum_j J_j^2`, and for given
 lags each column is a linear least-squares problem (the Roger inner fit restricted to that
 column), so the lags of each column are found by variable projection
-(:func:`rfa._roger_lags.optimize_lags`, L-BFGS-B on :math:`\log b`). The states are given to
+(:func:`rfa._roger_lags.optimize_lags`: SLSQP on :math:`\log b` with the exact gradient, consecutive
+lags of a column kept apart by a ratio 1 + delta as Roger's). The states are given to
 the columns greedily: each next lag goes to the column whose J_j^2 it lowers most.
 
 References
@@ -35,13 +36,14 @@ from __future__ import annotations
 
 import logging
 import time
+import warnings
 
 import numpy as np
 
-from ._fitdata import FitData, check_pole_bounds, lstsq
+from ._fitdata import FitData, check_pole_bounds
 from ._minimum_state import _useful_range
 from ._model import RationalModel
-from ._roger_lags import optimize_lags
+from ._roger_lags import lag_cost, optimize_lags
 
 __all__ = ["fit_matrix_pade"]
 
@@ -51,24 +53,23 @@ log = logging.getLogger(__name__)
 class _Column:
     """Column j of the table: its linear least squares for given lags and the optimised lags per count."""
 
-    def __init__(self, data, j, bounds, max_iter):
-        self.data, self.j, self.bounds, self.max_iter = data, j, bounds, max_iter
+    def __init__(self, data, j, bounds, max_iter, separation):
+        self.data, self.j, self.bounds, self.max_iter, self.separation = data, j, bounds, max_iter, separation
         self.y = data.target[:, :, j].T  # (m rows i, nk)
         self.w = data.scale[:, :, j].T
-        self.best = {}  # n_lags -> (lags, J^2, success)
+        self.best = {}  # n_lags -> (lags, J^2, success, lags held apart by the separation)
 
     def lstsq(self, lags):
-        d = self.data
-        phi = np.concatenate([d.poly_basis(), d.lag_basis(-np.asarray(lags, dtype=float))], axis=1)
-        coef, cost = lstsq(phi[None], self.y, self.w, d.complex)
-        return coef, float(np.sum(cost))
+        """Coefficients (m, n_poly + n_l) and J_j^2 of the column for given lags."""
+        cost, _, coef = lag_cost(self.data, lags, self.y, self.w)
+        return coef, cost
 
     def fit(self, n):
         """Optimised lags of this column with n lags (log-spaced start and continuation from n - 1)."""
         if n in self.best:
             return self.best[n]
         if n == 0:
-            self.best[0] = (np.zeros(0), self.lstsq(np.zeros(0))[1], True)
+            self.best[0] = (np.zeros(0), self.lstsq(np.zeros(0))[1], True, 0)
             return self.best[0]
         b_lo, b_hi = _useful_range(self.data, self.bounds)
         starts = [np.geomspace(b_lo, b_hi, n + 2)[1:-1] if n > 1 else np.array([np.sqrt(b_lo * b_hi)])]
@@ -79,15 +80,16 @@ class _Column:
             starts.append(np.sort(np.append(prev[0], np.exp(0.5 * (edges[g] + edges[g + 1])))))
         best = None
         for lags0 in starts:
-            lags, J, res = optimize_lags(lambda b: self.lstsq(b)[1], lags0, self.bounds, self.max_iter)
+            lags, J, res = optimize_lags(lambda b: lag_cost(self.data, b, self.y, self.w)[:2], lags0, self.bounds,
+                                         self.max_iter, self.separation)
             if best is None or J**2 < best[1]:
-                best = (lags, J**2, bool(res.success))
+                best = (lags, J**2, bool(res.success), res.n_separated)
         self.best[n] = best
         return best
 
 
 def fit_matrix_pade(table, n_states, *, lags_per_column=None, pole_bounds=None, weights=None, match_steady=True,
-                    backward_table=None, complex_coefficients=None, max_iter=200):
+                    backward_table=None, complex_coefficients=None, max_iter=200, lag_separation=0.3):
     r"""Fit the extended modified matrix-Padé form (lags per column) with ``n_states`` auxiliary states.
 
     Parameters
@@ -103,13 +105,18 @@ def fit_matrix_pade(table, n_states, *, lags_per_column=None, pole_bounds=None, 
     weights, match_steady, backward_table, complex_coefficients
         As for :func:`rfa.fit_roger` (the same cost J of Appendix A).
     max_iter : int
-        L-BFGS-B iterations per lag optimisation.
+        SLSQP iterations per lag optimisation.
+    lag_separation : float
+        :math:`\delta`: consecutive lags of a column keep :math:`b_{l+1}/b_l \ge 1 + \delta`
+        (default 0.3, as Roger's); without it lags that the data pull together coalesce and
+        the optimisation cannot converge (:func:`rfa._roger_lags.optimize_lags`).
 
     Returns
     -------
     rfa.RationalModel
         ``fit_info``: method ``"matrix_pade"``, ``lags`` (one list per column),
-        ``converged`` (every lag optimisation succeeded), J, time.
+        ``converged`` (every lag optimisation succeeded), ``at_separation`` (pairs of lags
+        held apart by the separation), J, time.
 
     Examples
     --------
@@ -131,7 +138,7 @@ def fit_matrix_pade(table, n_states, *, lags_per_column=None, pole_bounds=None, 
     bounds = check_pole_bounds(pole_bounds, data)
     m = data.m
     t0 = time.perf_counter()
-    cols = [_Column(data, j, bounds, max_iter) for j in range(m)]
+    cols = [_Column(data, j, bounds, max_iter, lag_separation) for j in range(m)]
     counts = None
     if lags_per_column is not None:
         counts = np.asarray(lags_per_column)
@@ -142,6 +149,8 @@ def fit_matrix_pade(table, n_states, *, lags_per_column=None, pole_bounds=None, 
         counts = counts.astype(int)
     c = 2 if data.complex else 1
     most = 2 * data.n_effective_k // c - data.n_poly  # lags a column's elements can carry (real data per element)
+    if lag_separation > 0:  # and that fit apart inside the pole bounds
+        most = min(most, 1 + int(np.log(bounds[0] / bounds[1]) / np.log1p(lag_separation)))
     if lags_per_column is None:
         if n_states > m * most:
             data.check_unknowns(c * (data.n_poly + -(-n_states // m)), 2,
@@ -153,9 +162,10 @@ def fit_matrix_pade(table, n_states, *, lags_per_column=None, pole_bounds=None, 
     data.check_unknowns(c * (data.n_poly + int(counts.max())), 2,
                         f"a matrix-Padé fit with {int(counts.max())} lag(s) in one column (per element)")
     A_poly = np.zeros((m, m, data.n_poly), dtype=complex if data.complex else float)
-    D_cols, E_rows, poles, lags, success = [], [], [], [], True
+    D_cols, E_rows, poles, lags, success, at_separation = [], [], [], [], True, 0
     for j, (col, n) in enumerate(zip(cols, counts)):
-        b, _, ok = col.fit(int(n))
+        b, _, ok, held = col.fit(int(n))
+        at_separation += held
         coef, _ = col.lstsq(b)
         A_poly[:, j] = coef[:, :data.n_poly]
         for l in range(b.size):
@@ -172,9 +182,13 @@ def fit_matrix_pade(table, n_states, *, lags_per_column=None, pole_bounds=None, 
     E = np.stack(E_rows, axis=0)
     info = {"method": "matrix_pade", "n_states": int(n_states), "lags": lags, "lags_per_column": counts.tolist(),
             "converged": bool(success), "status": "converged" if success else "lag optimisation not converged",
+            "lag_separation": float(lag_separation), "at_separation": int(at_separation),
             "time": time.perf_counter() - t0, "pole_bounds": list(bounds), "steady_matched": data.match_steady,
             "weighted": weights is not None, "two_sided": backward_table is not None}
     model = RationalModel(A0, A1, A2, D, np.array(poles), E, table.reference_length, labels=table.labels,
                           fit_info=info)
     model.fit_info["J"] = data.cost(model(data.s))
+    if not success:
+        warnings.warn(f"matrix-Padé fit with {n_states} states: a lag optimisation did not converge "
+                      f"(J = {model.fit_info['J']:.4g})", RuntimeWarning, stacklevel=2)
     return model

@@ -22,10 +22,16 @@ one, comparable with the minimum-state form's.
   ``scipy.interpolate.AAA``: scalar, so it is run on one random combination
   :math:`\sum_{ij} c_{ij} [A_{ij}(ik) - A_{ij}(0)] / \sqrt{M_{ij}}` of the elements (which
   has the poles of all of them), on s = ik and, for real tables, on the conjugate points
-  s = -ik so that its poles come in conjugate pairs (two-sided complex-mode tables give
-  their backward points there). Unstable poles and poles outside the pole bounds of the
-  project's fits are dropped (counted in ``fit_info``); the residues of the others are
-  fitted on the J of Appendix A by linear least squares (:func:`rfa._residues.residue_lstsq`).
+  s = -ik (two-sided complex-mode tables give their backward points there). Unstable
+  poles are reflected into the left half-plane, :math:`p \to -\bar p` (as vector fitting
+  does), poles outside the pole bounds of the project's fits are dropped (both counted in
+  ``fit_info``); the residues of the others are fitted on the J of Appendix A by linear
+  least squares (:func:`rfa._residues.residue_lstsq`). AAA is an interpolant of that one
+  combination: its poles after t support points are not those after t - 1 plus one, and
+  dropping the unstable ones (as this adapter first did) could make the residue fit of a
+  larger size far worse than that of a smaller one (Goland DLM wing: J 2e-6 with 10 poles,
+  3e-3 with 12). So the poles of every AAA step up to the size are tried and the best J
+  kept: the error is monotone in the size.
 
 The adapters need the optional extra ``peers`` (``pip install 'rfa-flutter[peers]'``:
 scikit-rf; AAA needs scipy >= 1.15).
@@ -189,6 +195,31 @@ def fit_vector_fitting(table, n_poles, *, complex_pairs=0, rank_tol=1e-8, max_it
     return _model(data, poly, full_poles, full_res, rank_tol, info)
 
 
+def _aaa_candidates(data, poles, bounds):
+    """Poles of one AAA step as the adapter uses them: unstable ones reflected, out-of-bounds ones dropped.
+
+    Returns the conjugate-closed set (real poles, then one representative per pair) and the
+    numbers reflected and dropped.
+    """
+    lo, hi = bounds
+    poles = np.asarray(poles, dtype=complex)
+    unstable = poles.real >= 0
+    poles = np.where(unstable, -np.conj(poles), poles)  # reflection p -> -conj(p)
+    poles = poles[poles.real < 0]  # poles on the imaginary axis have no reflection
+    inside = (np.abs(poles) >= -hi) & (np.abs(poles) <= -lo)
+    if data.complex:
+        kept, order = [], np.argsort(np.abs(poles[inside]))
+        for q in poles[inside][order]:  # a reflected pole may fall on another: keep one
+            if not any(abs(q - r) <= 1e-8 * abs(q) for r in kept):
+                kept.append(q)
+        kept = np.array(kept, dtype=complex)
+    else:
+        real, upper = conjugate_closed(poles[inside])
+        real = real[np.r_[True, np.diff(real) > 1e-8 * np.abs(real[1:])]] if real.size else real
+        kept = np.concatenate([real.astype(complex), upper])
+    return kept, int(np.sum(unstable)), int(np.sum(~inside))
+
+
 def fit_aaa(table, n_poles, *, rank_tol=1e-8, seed=0, pole_bounds=None, weights=None, match_steady=True,
             backward_table=None):
     r"""AAA (scipy) poles of the table, residues by least squares on J, minimally realized.
@@ -197,13 +228,14 @@ def fit_aaa(table, n_poles, *, rank_tol=1e-8, seed=0, pole_bounds=None, weights=
     ----------
     table : rfa.GAFTable
     n_poles : int
-        Largest number of poles: AAA runs with at most ``n_poles + 1`` support points.
+        Largest number of poles: AAA runs with at most ``n_poles + 1`` support points, and
+        the poles of each of its steps (2 to ``n_poles + 1`` support points) are tried.
     rank_tol : float
         Relative tolerance of the rank of each residue (:func:`rfa.minimal_realization`).
     seed : int
         Seed of the random combination of the elements that AAA approximates.
     pole_bounds : (float, float), optional
-        (lower, upper) < 0: poles are kept when stable with :math:`-\text{upper} \le |p| \le
+        (lower, upper) < 0: poles are kept when :math:`-\text{upper} \le |p| \le
         -\text{lower}`, the bounds every fit of the project uses (default those of
         :func:`rfa.fit_minimum_state`, 0.5 min(k_1, k_max/100) to 10 k_max). AAA's poles far
         outside the tabulated range carry large residues that cancel the polynomial terms.
@@ -216,12 +248,21 @@ def fit_aaa(table, n_poles, *, rank_tol=1e-8, seed=0, pole_bounds=None, weights=
     Returns
     -------
     rfa.RationalModel
-        ``fit_info``: method ``"aaa"``, poles kept, ``dropped_unstable``, ranks, time, J.
+        ``fit_info``: method ``"aaa"``, the AAA step kept (``support_points``) and the J of
+        each step tried (``J_by_support_points``), poles kept, ``reflected_unstable``,
+        ``dropped_outside_bounds`` (of the step kept), ranks, time, J.
 
     Raises
     ------
     ValueError
-        scipy without AAA, bad sizes; ``RuntimeError`` when AAA gives no stable pole.
+        scipy without AAA, bad sizes; ``RuntimeError`` when no AAA step gives a pole
+        inside the pole bounds.
+
+    Notes
+    -----
+    The least-squares residues of a pole set that contains the poles of a smaller one fit
+    at least as well, but AAA's pole sets are not nested; the best of the steps is the
+    fit with at most ``n_poles`` AAA poles. Ties go to the fewer support points.
     """
     if not has_aaa():
         raise ValueError("AAA needs scipy >= 1.15 (scipy.interpolate.AAA)")
@@ -234,31 +275,33 @@ def fit_aaa(table, n_poles, *, rank_tol=1e-8, seed=0, pole_bounds=None, weights=
     c = rng.standard_normal((m, m))
     f = np.einsum("kij,ij->k", data.scale * data.target, c)
     z = data.s
-    if not data.complex:  # conjugate points: AAA's poles then come in conjugate pairs
+    if not data.complex:  # conjugate points: AAA sees the symmetry of a real table
         pos = data.k > 0
         z, f = np.concatenate([np.conj(z[pos][::-1]), z]), np.concatenate([np.conj(f[pos][::-1]), f])
+    bounds = check_pole_bounds(pole_bounds, data)
     t0 = time.perf_counter()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)
-        approx = AAA(z, f, max_terms=n_poles + 1, rtol=1e-13)
-    poles = np.asarray(approx.poles(), dtype=complex)
-    lo, hi = check_pole_bounds(pole_bounds, data)
-    stable = poles.real < 0
-    inside = stable & (np.abs(poles) >= -hi) & (np.abs(poles) <= -lo)
-    dropped, outside = int(np.sum(~stable)), int(np.sum(stable & ~inside))
-    stable = inside
-    if not data.complex:
-        real, upper = conjugate_closed(poles[stable])
-        kept = np.concatenate([real.astype(complex), upper])
-    else:
-        kept = poles[stable]
-    if kept.size == 0:
-        raise RuntimeError(f"AAA with {n_poles} poles gave no stable pole inside the pole bounds ({dropped} "
-                           f"unstable, {outside} outside dropped)")
-    poly, full_poles, full_res, J = residue_lstsq(data, kept)
+    best, tried = None, {}
+    for terms in range(2, n_poles + 2):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            approx = AAA(z, f, max_terms=terms, rtol=1e-13)
+        kept, reflected, outside = _aaa_candidates(data, approx.poles(), bounds)
+        if kept.size:
+            poly, full_poles, full_res, J = residue_lstsq(data, kept)
+            tried[terms] = J
+            log.info("AAA with %d support points: %d poles (%d reflected, %d outside dropped), J = %.4e",
+                     terms, full_poles.size, reflected, outside, J)
+            if best is None or J < best[0] * (1 - 1e-9):
+                best = (J, terms, poly, full_poles, full_res, reflected, outside)
+        if np.size(approx.support_points) < terms:  # AAA met its tolerance: more terms change nothing
+            break
+    if best is None:
+        raise RuntimeError(f"AAA with up to {n_poles} poles gave no pole inside the pole bounds {list(bounds)}")
+    J, terms, poly, full_poles, full_res, reflected, outside = best
     elapsed = time.perf_counter() - t0
-    log.info("AAA: %d poles (%d unstable dropped), J = %.4e", full_poles.size, dropped, J)
     info = {"method": "aaa", "solver": "scipy.interpolate.AAA", "n_poles": n_poles, "seed": seed,
-            "dropped_unstable": dropped, "dropped_outside_bounds": outside, "pole_bounds": [lo, hi], "time": elapsed, "converged": True, "status": "ok",
-            "steady_matched": data.match_steady, "weighted": weights is not None}
+            "support_points": int(terms), "J_by_support_points": {int(t): float(v) for t, v in tried.items()},
+            "reflected_unstable": reflected, "dropped_outside_bounds": outside, "pole_bounds": list(bounds),
+            "time": elapsed, "converged": True, "status": "ok", "steady_matched": data.match_steady,
+            "weighted": weights is not None}
     return _model(data, poly, full_poles, full_res, rank_tol, info)

@@ -219,7 +219,7 @@ register_formulation(Formulation(
     description="A0 + s A1 + s^2 A2 + sum_j s/(s + b_j) A_{2+j}: lags optimised (variable projection), "
                 "lag matrices by convex least squares (cvxpy + Clarabel); m states per lag",
     options=frozenset({"pole_bounds", "weights", "match_steady", "backward_table", "complex_coefficients",
-                       "solver_options", "max_iter"}),
+                       "solver_options", "max_iter", "lag_separation"}),
     continuation=True))
 register_formulation(Formulation(
     "ms", "MS-NLS (CasADi)", _fit_ms, "pole", _one_per,
@@ -273,7 +273,7 @@ register_formulation(Formulation(
     description="extended modified matrix Pade (Tiffany & Adams 1988): each column of A has its own lags, "
                 "optimised by variable projection and given greedily; one state per lag",
     options=frozenset({"lags_per_column", "pole_bounds", "weights", "match_steady", "backward_table",
-                       "complex_coefficients", "max_iter"})))
+                       "complex_coefficients", "max_iter", "lag_separation"})))
 register_formulation(Formulation(
     "vf", "vector fitting (scikit-rf)", _fit_vf, "pole", _pole_states,
     description="scikit-rf vector fitting of (A - A0)/s with common poles, residues realized minimally "

@@ -1,13 +1,16 @@
 """Compare the registered rational approximations side by side on the same numbers, through flutter.
 
 Every formulation of the registry (Roger, minimum state by NLS and by ALS, minimum state with
-complex poles when the NLS core has them, the extended matrix-Padé form, and the peers: vector
-fitting through scikit-rf and AAA through scipy when installed) is fitted at a few sizes on each
+complex-conjugate pole pairs, the extended matrix-Padé form, and the peers: vector fitting
+through scikit-rf and AAA through scipy when installed) is fitted at a few sizes on each
 table: the typical section, the compressor row at phase numbers 0 and 1 (two-sided: both
-travelling directions), the 12-mode Goland strip wing and the 6-mode Goland DLM wing. For each
-fit the table gives the J of Appendix A, the largest relative element error (scale-free), the
-auxiliary states (minimal realization for the peers), the fit time (one BLAS thread) and the
-error of the state-space flutter speed against double scanning (p-k) on the same table.
+travelling directions; the main job's incompressible strips and blade modes 1F, 2F, 1T), the
+12-mode Goland strip wing and the Nastran-like DLM wing (10 normal modes with rigid and
+in-plane modes, Mach 0.5, the main job's ``wing`` case). For each fit the table gives the J of
+Appendix A, the scale-free J_modal (modal normalisation, the same in any units: the DLM table
+is in SI units, entries 1e-4 to 1 m^2), the largest relative element error, the auxiliary
+states (minimal realization for the peers), the fit time (one BLAS thread) and the error of
+the state-space flutter speed against double scanning (p-k) on the same table.
 
 Each (table, formulation, size) is one task of :func:`flutter.parallel.run_tasks` (local Dask
 processes by default, ``--scheduler serial`` or an address); a study interrupted and started
@@ -40,7 +43,7 @@ SIZES = {
     "compressor n=1 (two-sided)": {"state": (2, 4, 6, 8), "pole": (2, 4, 6, 8), "lag": (1, 2, 3), "vf": (),
                                    "aaa": (4, 6, 8)},
     "Goland strip": {"state": (4, 8, 12), "pole": (4, 8, 12), "lag": (1, 2), "vf": (2, 4, 8), "aaa": (4, 8, 12)},
-    "Goland DLM": {"state": (4, 6, 8), "pole": (4, 6, 8), "lag": (1, 2), "vf": (2, 4, 8), "aaa": (4, 8, 12)},
+    "DLM wing": {"state": (2, 4, 6, 8), "pole": (2, 4, 6, 8), "lag": (1, 2), "vf": (2, 4, 8), "aaa": (4, 8, 12)},
 }
 
 #: options per formulation on the big tables (fit time: one NLS start, fewer ALS sweeps)
@@ -48,37 +51,32 @@ BIG_OPTIONS = {"ms": {"restarts": 1}, "ms-complex": {"restarts": 1}, "als": {"re
 
 
 def cases(names=None):
-    """{name: dict(table, backward_table, system, speeds, V_pk, omega_pk, pk_time)}; p-k on each table."""
-    from flutter.cases import compressor_row, strip_wing, typical_section
+    """{name: dict(table, backward_table, system, speeds, V_pk, omega_pk, pk_time)}; p-k on each table.
+
+    The section, compressor and DLM wing cases are the main job's (:mod:`flutter.study`).
+    """
+    from flutter.cases import strip_wing
+    from flutter.study import compressor_row_cases, dlm_wing_case, typical_section_case
+
+    def entry(case, speeds=None):
+        return dict(table=case.table, backward_table=case.backward_table, system=case.system,
+                    speeds=case.velocities if speeds is None else speeds, title=case.title)
 
     out = {}
     want = set(SIZES) if names is None else set(names)
     if "section" in want:
-        case = typical_section()
-        out["section"] = dict(table=case.gaf(np.r_[0.0, np.linspace(0.05, 1.5, 15)]), backward_table=None,
-                              system=case.system, speeds=np.linspace(1.5, 2.6, 45))
-    if want & {"compressor n=0", "compressor n=1 (two-sided)"}:
-        row = compressor_row()
-        V = np.linspace(*row.speed_range, 31)
-        if "compressor n=0" in want:
-            out["compressor n=0"] = dict(table=row.gaf(0), backward_table=None, system=row.system(0), speeds=V)
-        if "compressor n=1 (two-sided)" in want:
-            tab = row.gaf(1)
-            out["compressor n=1 (two-sided)"] = dict(table=tab, backward_table=row.gaf(row.n_blades - 1, k=tab.k),
-                                                     system=row.system(1), speeds=V)
+        out["section"] = entry(typical_section_case(), np.linspace(1.5, 2.6, 45))
+    rows = {"compressor n=0": 0, "compressor n=1 (two-sided)": 1}
+    numbers = [n for name, n in rows.items() if name in want]
+    if numbers:
+        for name, case in zip([name for name in rows if name in want], compressor_row_cases(numbers, mach=0.0)):
+            out[name] = entry(case, np.linspace(case.velocities[0], case.velocities[-1], 31))
     if "Goland strip" in want:
         wing = strip_wing()
         out["Goland strip"] = dict(table=wing.gaf(), backward_table=None, system=wing.system,
-                                   speeds=np.linspace(100.0, 170.0, 36))
-    if "Goland DLM" in want:
-        try:
-            from flutter.cases import dlm_wing
-        except ImportError:
-            print("Goland DLM: flutter.cases.dlm_wing is not available; skipped")
-        else:
-            wing = dlm_wing()
-            out["Goland DLM"] = dict(table=wing.gaf(), backward_table=None, system=wing.system,
-                                     speeds=np.linspace(120.0, 190.0, 36))
+                                   speeds=np.linspace(100.0, 170.0, 36), title="Goland wing, Theodorsen strips")
+    if "DLM wing" in want:
+        out["DLM wing"] = entry(dlm_wing_case())
     for name, c in out.items():
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)  # high modes leave the table at low speed
@@ -124,34 +122,36 @@ def rows(case_dict, study):
             err = np.nan
             verdict = "both stable" if not np.isfinite(Vf) else f"model flutters at {Vf:.4g}, p-k stable"
         out.append(dict(table=name, formulation=rfa.get_formulation(fname).title, size=size,
-                        states=res["n_states"], J=res["J"], max_rel_err=res["max_relative_error"],
+                        states=res["n_states"], J=res["J"], J_modal=res["J_modal"],
+                        max_rel_err=res["max_relative_error"],
                         fit_s=res["fit_time"], Vf_err_pct=err, note=verdict,
                         converged=res["converged"]))
     return out
 
 
 def print_table(table, case_dict):
-    head = (f"{'table':27s} {'formulation':27s} {'size':>4s} {'states':>6s} {'J':>10s} {'max rel':>9s} "
-            f"{'fit s':>8s} {'V_f err %':>10s}")
+    head = (f"{'table':27s} {'formulation':27s} {'size':>4s} {'states':>6s} {'J':>10s} {'J_modal':>10s} "
+            f"{'max rel':>9s} {'fit s':>8s} {'V_f err %':>10s}")
     print(head)
     print("-" * len(head))
     for r in table:
         err = f"{r['Vf_err_pct']:+10.4f}" if np.isfinite(r["Vf_err_pct"]) else f"{'-':>10s}"
         print(f"{r['table']:27s} {r['formulation']:27s} {r['size']:4d} {r['states']:6d} {r['J']:10.3e} "
-              f"{r['max_rel_err']:9.2e} {r['fit_s']:8.2f} {err}  {r['note']}"
+              f"{r['J_modal']:10.3e} {r['max_rel_err']:9.2e} {r['fit_s']:8.2f} {err}  {r['note']}"
               f"{'' if r['converged'] else ' (not converged)'}")
     print()
     for name, c in case_dict.items():
         pk = "stable in the speed range" if not np.isfinite(c["V_pk"]) else \
             f"V_f = {c['V_pk']:.6g}, f_f = {c['omega_pk'] / (2 * np.pi):.4g} Hz"
-        print(f"p-k on {name} ({c['table'].n_modes} modes, {c['table'].n_k} k): {pk} ({c['pk_time']:.2f} s)")
+        print(f"p-k on {name} ({c['title']}; {c['table'].n_modes} modes, {c['table'].n_k} k from {c['table'].k[0]:g} "
+              f"to {c['table'].k[-1]:g}): {pk} ({c['pk_time']:.2f} s)")
 
 
 def fewest_states(table, J_target):
-    """{table: {formulation: fewest states with J <= J_target}}."""
+    """{table: {formulation: fewest states with J_modal <= J_target}}."""
     best = {}
     for r in table:
-        if r["J"] <= J_target:
+        if r["J_modal"] <= J_target:
             d = best.setdefault(r["table"], {})
             d[r["formulation"]] = min(d.get(r["formulation"], 10**9), r["states"])
     return best
@@ -168,33 +168,34 @@ def plot(table, out):
     forms = list(dict.fromkeys(r["formulation"] for r in table))
     markers = dict(zip(forms, "os^vD<>px*h"))
     colors = {form: f"C{i}" for i, form in enumerate(forms)}  # the same colour in every panel
-    fig, axes = plt.subplots(2, len(names), figsize=(3.6 * len(names), 6.4), squeeze=False)
+    fig, axes = plt.subplots(3, len(names), figsize=(3.6 * len(names), 9.0), squeeze=False)
     for col, name in enumerate(names):
         for form in forms:
-            sel = sorted((r["states"], r["J"], abs(r["Vf_err_pct"])) for r in table
+            sel = sorted((r["states"], r["J"], r["J_modal"], abs(r["Vf_err_pct"])) for r in table
                          if r["table"] == name and r["formulation"] == form)
             if not sel:
                 continue
-            x, J, dv = zip(*sel)
-            axes[0, col].loglog(x, J, marker=markers[form], color=colors[form], ms=4, label=form)
-            dv = np.array(dv, dtype=float)
+            x, J, Jm, dv = (np.array(v, dtype=float) for v in zip(*sel))
+            style = dict(marker=markers[form], color=colors[form], ms=4, label=form)
+            axes[0, col].loglog(x, J, **style)
+            axes[1, col].loglog(x, Jm, **style)
             ok = np.isfinite(dv)
             if ok.any():
-                axes[1, col].loglog(np.array(x)[ok], np.maximum(dv[ok], 1e-6), marker=markers[form], color=colors[form],
-                                    ms=4, label=form)
+                axes[2, col].loglog(x[ok], np.maximum(dv[ok], 1e-6), **style)
         axes[0, col].set_title(name, fontsize=9)
-        axes[1, col].set_xlabel("auxiliary states")
-        if not axes[1, col].lines:
-            axes[1, col].text(0.5, 0.5, "no flutter in the speed range\n(p-k and every model)", ha="center",
-                              va="center", transform=axes[1, col].transAxes, fontsize=8)
-            axes[1, col].set_xscale("log")
-            axes[1, col].set_yticks([])
+        axes[2, col].set_xlabel("auxiliary states")
+        if not axes[2, col].lines:
+            axes[2, col].text(0.5, 0.5, "no flutter in the speed range\n(p-k and every model)", ha="center",
+                              va="center", transform=axes[2, col].transAxes, fontsize=8)
+            axes[2, col].set_xscale("log")
+            axes[2, col].set_yticks([])
         for ax in axes[:, col]:
             ax.grid(True, which="both", alpha=0.3)
             ax.xaxis.set_major_formatter(ScalarFormatter())
             ax.xaxis.set_minor_formatter(NullFormatter())
     axes[0, 0].set_ylabel("J (Appendix A)")
-    axes[1, 0].set_ylabel("|V_f error| against p-k, %")
+    axes[1, 0].set_ylabel("J_modal (scale-free)")
+    axes[2, 0].set_ylabel("|V_f error| against p-k, % (floor 1e-6)")
     handles, labels = axes[0, 0].get_legend_handles_labels()
     for ax in axes[0, 1:]:
         h, lab = ax.get_legend_handles_labels()
@@ -203,7 +204,7 @@ def plot(table, out):
                 handles.append(hh)
                 labels.append(ll)
     fig.legend(handles, labels, loc="lower center", ncol=min(len(labels), 7), fontsize=7)
-    fig.tight_layout(rect=(0, 0.06, 1, 1))
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
     fig.savefig(Path(out) / "compare_rfa.png", dpi=120)
     plt.close(fig)
 
@@ -242,7 +243,7 @@ def main(argv=None):
         print("not run: minimum state with complex poles: this rfa's NLS core has no complex-pole option yet")
     for J in (1e-2, 1e-3, 1e-4):
         for name, best in fewest_states(table, J).items():
-            print(f"fewest states for J <= {J:g} on {name}: " + ", ".join(f"{f} {n}" for f, n in best.items()))
+            print(f"fewest states for J_modal <= {J:g} on {name}: " + ", ".join(f"{f} {n}" for f, n in best.items()))
     plot(table, out)
     forms = sorted({r["formulation"] for r in table})
     print(f"\n{len(forms)} formulations on {len(case_dict)} tables, {len(table)} fits, {wall:.0f} s wall "

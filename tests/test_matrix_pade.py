@@ -58,3 +58,19 @@ def test_bad_input():
         rfa.fit_matrix_pade(rfa.GAFTable(K[:4], tab.A[:4], 0.5), 5, lags_per_column=[5, 0, 0])
     with pytest.raises(ValueError, match="not to formulation='extended'"):
         rfa.fit(tab, "extended", 2, restarts=3)
+
+
+def test_lags_of_a_column_that_would_coalesce_are_kept_apart():
+    """A complex pair in every column: the real lags of a column approach each other; the separation holds them."""
+    k = np.linspace(0.0, 2.0, 30)
+    s = 1j * k[:, None, None]
+    p = -0.6 + 0.1j
+    A = np.eye(2) + 0.1 * s + s * np.array([[1.0, 0.3], [0.2, 0.5]]) * (1 / (s - p) + 1 / (s - np.conj(p)))
+    tab = rfa.GAFTable(k, A, 1.0)
+    model = rfa.fit(tab, "extended", 6)
+    info = model.fit_info
+    assert info["converged"] and info["at_separation"] >= 1
+    for lags in info["lags"]:
+        assert np.all(np.diff(np.log(lags)) >= np.log(1.3) * (1 - 1e-9))
+    assert info["J"] == pytest.approx(rfa.fit_error(model, tab).J, rel=1e-9)
+    assert info["J"] < rfa.fit(tab, "extended", 2).fit_info["J"]

@@ -73,9 +73,27 @@ def test_aaa_recovers_the_poles_of_a_proper_rational_table():
         pytest.skip("scipy without AAA")
     tab, _ = _exact(poly=False)
     model = rfa.fit(tab, "aaa", 4)
-    assert model.fit_info["dropped_unstable"] == 0
+    assert model.fit_info["reflected_unstable"] == 0 and model.fit_info["dropped_outside_bounds"] == 0
     np.testing.assert_allclose(np.sort_complex(model.poles), np.sort_complex(POLES), rtol=1e-8)
     assert model.n_states == 5 and rfa.fit_error(model, tab).J < 1e-9
+
+
+def test_aaa_error_does_not_grow_with_the_size():
+    """AAA's pole sets are not nested: the adapter keeps the best of its steps, unstable poles reflected."""
+    if not rfa.get_formulation("aaa").available():
+        pytest.skip("scipy without AAA")
+    from flutter.cases import typical_section
+
+    tab = typical_section().gaf(np.r_[0.0, np.linspace(0.05, 1.5, 15)])
+    models = {n: rfa.fit(tab, "aaa", n) for n in range(2, 11)}
+    J = np.array([rfa.fit_error(m, tab).J for m in models.values()])
+    assert np.all(np.diff(J) <= 1e-12 * J[:-1])
+    assert J[-1] < 1e-6
+    info = models[4].fit_info
+    assert info["reflected_unstable"] >= 1 and info["support_points"] <= 5
+    assert info["J_by_support_points"][info["support_points"]] == pytest.approx(info["J"], rel=1e-8)
+    assert min(info["J_by_support_points"].values()) == pytest.approx(info["J"], rel=1e-8)
+    assert np.all(np.real(models[10].poles) < 0)
 
 
 def test_a_missing_extra_is_a_clear_error():

@@ -72,7 +72,7 @@ def formulation_task(cases, case, formulation, size, options=None):
     Returns
     -------
     dict
-        ``n_states``, ``J``, ``max_relative_error`` (from :func:`rfa.fit_error`, both travelling
+        ``n_states``, ``J``, ``J_modal``, ``max_relative_error`` (from :func:`rfa.fit_error`, both travelling
         directions for a two-sided case), ``fit_time`` (s, one BLAS thread), ``converged``,
         ``flutter_velocity``, ``flutter_frequency`` (rad/s; NaN when stable over the speeds),
         ``solve_time`` (s, :func:`flutter.state_space_eigen` over the speeds), ``poles`` (as
@@ -100,7 +100,8 @@ def formulation_task(cases, case, formulation, size, options=None):
     point = res.flutter_point()
     poles = np.atleast_1d(model.poles).astype(complex)
     return dict(
-        n_states=int(model.n_states), J=float(err.J), max_relative_error=float(err.max_relative_error),
+        n_states=int(model.n_states), J=float(err.J), J_modal=float(err.J_modal),
+        max_relative_error=float(err.max_relative_error),
         fit_time=fit_time, converged=bool(model.fit_info.get("converged", False)),
         flutter_velocity=np.nan if point is None else float(point[0]),
         flutter_frequency=np.nan if point is None else float(point[1]), solve_time=solve_time,
