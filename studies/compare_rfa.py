@@ -112,7 +112,7 @@ def rows(case_dict, study):
     forms = {name: i for i, name in enumerate(rfa.formulations())}
     out = []
     for (name, fname, size), res in sorted(study.items(), key=lambda kv: (order[kv[0][0]], forms.get(kv[0][1], 99),
-                                                                          kv[1]["n_states"])):
+                                                                          kv[0][2])):
         c = case_dict[name]
         Vf, Vpk = res["flutter_velocity"], c["V_pk"]
         if np.isfinite(Vpk):
@@ -171,8 +171,8 @@ def plot(table, out):
     fig, axes = plt.subplots(3, len(names), figsize=(3.6 * len(names), 9.0), squeeze=False)
     for col, name in enumerate(names):
         for form in forms:
-            sel = sorted((r["states"], r["J"], r["J_modal"], abs(r["Vf_err_pct"])) for r in table
-                         if r["table"] == name and r["formulation"] == form)
+            sel = [(r["states"], r["J"], r["J_modal"], abs(r["Vf_err_pct"])) for r in table  # in the order of size
+                   if r["table"] == name and r["formulation"] == form]
             if not sel:
                 continue
             x, J, Jm, dv = (np.array(v, dtype=float) for v in zip(*sel))
