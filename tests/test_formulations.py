@@ -30,7 +30,7 @@ def section():
 
 @pytest.fixture(scope="module")
 def compressor():
-    row = compressor_row()
+    row = compressor_row(mach=0.0)  # incompressible strips: the complex-mode path without acoustic resonances
     table = row.gaf(1)
     return row.system(1), table, row.gaf(row.n_blades - 1, k=table.k), np.linspace(*row.speed_range, 11), None
 
