@@ -257,12 +257,20 @@ class MSCost:
         self.Yt = np.zeros_like(Y)  # projected, weighted targets per element (columns i * m + j)
         self.c2 = np.zeros(m * m)
         self.gid = np.zeros(m * m, dtype=int)
-        for g, (idx, Q, w, c) in enumerate(weight_groups(data, data.complex)):
+        groups = weight_groups(data, data.complex) or [(np.zeros(0, dtype=int), np.zeros((2 * data.nk, 0)),
+                                                         np.zeros(2 * data.nk), np.zeros(0))]
+        # the groups stacked (the rank of Q padded with zero columns) for batched products
+        self.Qs = np.zeros((len(groups), 2 * data.nk, max(Q.shape[1] for _, Q, _, _ in groups)))
+        self.Ws = np.zeros((len(groups), 2 * data.nk))
+        for g, (idx, Q, w, c) in enumerate(groups):
             Yg = w[:, None] * Y[:, idx]
             self.Yt[:, idx] = Yg - Q @ (Q.T @ Yg)
             self.c2[idx] = c**2
             self.gid[idx] = g
             self.groups.append((idx, Q, w))
+            self.Qs[g, :, :Q.shape[1]] = Q
+            self.Ws[g] = w
+        self.n_groups = len(groups)
         self.f0 = max(float(np.sum(self.c2 * np.sum(self.Yt**2, axis=0))), np.finfo(float).tiny)
         self.w2 = 2.0 * self.c2 / self.f0
         self.live = np.flatnonzero(self.c2 > 0)
@@ -284,19 +292,33 @@ class MSCost:
 
     # ------------------------------------------------------------------ pieces
     def bases(self, theta, order=2):
-        """Per group: projected real basis B (2nk, n_t) and, for ``order`` >= 1, the first and
-        second derivative columns (2nk, n_d1), (2nk, n_d2)."""
+        """Projected real bases of all groups: a list of B (n_groups, 2nk, n_t) and, for ``order``
+        >= 1, the first and second derivative columns (n_groups, 2nk, n_d1), (n_groups, 2nk, n_d2)."""
         lay = self.layout
         phi, d1, d2 = lay.basis(self.data.s, theta)
         cols = [lay.real_columns(phi)] + ([lay.real_columns(d1), lay.real_columns(d2)] if order else [])
+        Qt = np.swapaxes(self.Qs, 1, 2)
         out = []
-        for idx, Q, w in self.groups:
-            proj = []
-            for X in cols:
-                Xw = w[:, None] * X
-                proj.append(Xw - Q @ (Q.T @ Xw))
-            out.append(proj)
+        for X in cols:
+            Xw = self.Ws[:, :, None] * X[None]
+            out.append(Xw - self.Qs @ (Qt @ Xw))
         return out
+
+    def _apply(self, B, U):
+        """Columns e of B[g(e)] @ U[:, e]: B (n_groups, r, c), U (c, m^2) -> (r, m^2)."""
+        if B.shape[0] == 1:
+            return B[0] @ U
+        return (B[self.gid] @ U.T[:, :, None])[:, :, 0].T
+
+    def _apply_t(self, B, R):
+        """Columns e of B[g(e)].T @ R[:, e]: B (n_groups, r, c), R (r, m^2) -> (c, m^2)."""
+        if B.shape[0] == 1:
+            return B[0].T @ R
+        return (R.T[:, None, :] @ B[self.gid])[:, 0, :].T
+
+    def _gathered(self, G):
+        """Per-group array (n_groups, ...) -> per element (m^2, ...), or (1, ...) for one group (broadcasts)."""
+        return G if G.shape[0] == 1 else G[self.gid]
 
     def _term_values(self, D, E):
         """eF[e, tau] = sign D-free factor of du/dD (E_qj), eK[e, tau] = sign D_ip (du/dE), shape (m^2, n_terms)."""
@@ -309,14 +331,11 @@ class MSCost:
         p = self.layout.terms[:, 1]
         return ((eF * D[self.ii][:, p]) @ self.Pt).T
 
-    def _per_element(self, grams):
-        """Gathered per element: G[t_tau, t_tau'] (m^2, nT, nT) and G1t[kappa, t_tau] (m^2, n1, nT)."""
+    def _term_gram(self, B0):
+        """G[t_tau, t_tau'] of the basis at the terms, per element: (m^2, nT, nT) or (1, nT, nT)."""
         t = self.layout.terms[:, 0]
-        GT = np.stack([G[np.ix_(t, t)] for G, _, _ in grams])
-        G1T = np.stack([G1[:, t] for _, G1, _ in grams])
-        if len(grams) == 1:
-            return GT, G1T  # (1, ...): broadcast over the elements
-        return GT[self.gid], G1T[self.gid]
+        G0 = np.swapaxes(B0, 1, 2) @ B0
+        return self._gathered(G0[:, t][:, :, t])
 
     # ------------------------------------------------------------------ evaluation
     def evaluate(self, theta, D, E, order=2, bases=None, exact=True):
@@ -343,18 +362,11 @@ class MSCost:
             one column of E).
         """
         lay, m = self.layout, self.m
-        n2 = m * m
         bases = self.bases(theta, order) if bases is None else bases
         U = self.coefficients(D, E)
-        R = np.empty_like(self.Yt)
+        R = self._apply(bases[0], U) - self.Yt
         if order:
-            S0 = np.empty((lay.n_t, n2))
-            S1 = np.empty((len(lay.d1), n2))
-            S2 = np.empty((len(lay.d2), n2))
-        for (idx, _, _), Bs in zip(self.groups, bases):
-            R[:, idx] = Bs[0] @ U[:, idx] - self.Yt[:, idx]
-            if order:
-                S0[:, idx], S1[:, idx], S2[:, idx] = Bs[0].T @ R[:, idx], Bs[1].T @ R[:, idx], Bs[2].T @ R[:, idx]
+            S0, S1, S2 = (self._apply_t(B, R) for B in bases[:3])
         live = self.live
         f = float(self.c2[live] @ np.sum(R[:, live] ** 2, axis=0)) / self.f0
         out = {"f": f}
@@ -381,22 +393,22 @@ class MSCost:
         a1, t1 = lay.d1.T
         a2, b2, t2 = lay.d2.T
         w2 = self.w2
-        grams = [(B.T @ B, B1.T @ B, B1.T @ B1) for B, B1, _ in bases]
-        GT, G1T = self._per_element(grams)
+        B0, B1 = bases[0], bases[1]
+        B1t = np.swapaxes(B1, 1, 2)
+        GT = self._term_gram(B0)  # (m^2 or 1, nT, nT)
+        G1T = self._gathered((B1t @ B0)[:, :, t])  # (m^2 or 1, n1, nT)
+        G11 = B1t @ B1  # (n_groups, n1, n1)
         nT = t.size
         # Gauss-Newton blocks in D and E (terms tau, tau' of the same element)
         wF = w2[:, None] * eF
         wK = w2[:, None] * eK
-        sF = np.zeros((m, nT, nT))
-        sK = np.zeros((m, nT, nT))
-        for (idx, _, _), (Gtt, _, _) in zip(self.groups, grams):
-            mask = np.zeros(m * m)
-            mask[idx] = 1.0
-            G = Gtt[np.ix_(t, t)]
-            eFi = (mask[:, None] * wF).reshape(m, m, nT)  # [i, j, tau]
-            eKj = (mask[:, None] * wK).reshape(m, m, nT)
-            sF += G * (np.swapaxes(eFi, 1, 2) @ eF.reshape(m, m, nT))
-            sK += G * (np.swapaxes(eKj, 0, 1).transpose(0, 2, 1) @ np.swapaxes(eK.reshape(m, m, nT), 0, 1))
+        if GT.shape[0] == 1:  # one weight group: sums over j (i) of the outer products by matrix products
+            sF = GT * (np.swapaxes(wF.reshape(m, m, nT), 1, 2) @ eF.reshape(m, m, nT))
+            sK = GT * (np.swapaxes(wK.reshape(m, m, nT), 0, 1).transpose(0, 2, 1)
+                       @ np.swapaxes(eK.reshape(m, m, nT), 0, 1))
+        else:
+            sF = (GT * (wF[:, :, None] * eF[:, None, :])).reshape(m, m, nT, nT).sum(axis=1)
+            sK = (GT * (wK[:, :, None] * eK[:, None, :])).reshape(m, m, nT, nT).sum(axis=0)
         DE = wF[:, :, None] * eK[:, None, :] * GT  # (m^2, nT, nT)
         if self.diagonal_terms:
             DD, EE = sF, sK
@@ -408,10 +420,15 @@ class MSCost:
             np.add.at(DE, (slice(None), p, q), (w2[None] * sgn[:, None] * S0[t]).T)
         # poles
         V = U[t1].T  # (m^2, n1) coefficient of each first-derivative column
-        Htt = np.zeros((nth, nth))
-        for (idx, _, _), (_, _, G11) in zip(self.groups, grams):
-            wV = w2[idx, None] * V[idx]
-            Htt += self.sel @ (G11 * (wV.T @ V[idx])) @ self.sel.T
+        wV = w2[:, None] * V
+        if G11.shape[0] == 1:
+            inner = G11[0] * (wV.T @ V)
+        else:  # sum over the groups of G11_g times the weighted outer products of their elements
+            onehot = np.zeros((self.n_groups, V.shape[0]))
+            onehot[self.gid, np.arange(V.shape[0])] = 1.0
+            outer = np.einsum("ga,ab,ac->gbc", onehot, wV, V)
+            inner = np.sum(G11 * outer, axis=0)
+        Htt = self.sel @ inner @ self.sel.T
         if exact:
             tt2 = np.sum(w2[None] * S2 * U[t2], axis=1)
             np.add.at(Htt, (a2, b2), tt2)
@@ -466,13 +483,11 @@ class MSCost:
         else:
             ev, _ = self._term_values(zero, fixed)
             P, axis = self.Pp, 1
-        GT = np.stack([(B.T @ B)[np.ix_(t, t)] for B, *_ in bases])[self.gid]
+        GT = self._term_gram(bases[0])
         wv = self.w2[:, None] * ev
         sv = (wv[:, :, None] * ev[:, None, :] * GT).reshape(m, m, t.size, t.size).sum(axis=axis)
         H = P.T @ sv @ P
-        BY = np.empty((self.layout.n_t, m * m))
-        for (idx, _, _), Bs in zip(self.groups, bases):
-            BY[:, idx] = Bs[0].T @ self.Yt[:, idx]
+        BY = self._apply_t(bases[0], self.Yt)
         g = -((wv * BY.T[:, t]) @ P).reshape(m, m, -1).sum(axis=axis)
         return H, g
 
