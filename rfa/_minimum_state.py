@@ -32,6 +32,15 @@ structure is used:
   poles as in the paper; D, E of each start by a few alternating least-squares sweeps
   (Appendix A). The starts stop once two of them reach the same J (to 1e-5): the minimum
   has then been found twice (the typical section's five starts all reach the same J).
+* Screened starts. On big tables the starts end in different local minima (they never
+  agree) after hundreds of Gauss-Newton iterations, most of them spent in the last few
+  per cent of J. With several starts each is therefore run for ``screen_iterations``
+  IPOPT iterations only; the best of those still descending is then continued to
+  convergence from its iterate and multipliers (warm start), the others are dropped.
+  Measured (studies/rfa_benchmark.py): the 10-mode DLM table with 8 poles takes 3.4
+  instead of 9.2 s for a J 9 % above that of five full runs, the Goland strip wing 1.1
+  instead of 2.1 s (8 poles, +4 %); the typical section's starts converge within the
+  screening and are unchanged.
 * The table is fitted in modal units (each mode scaled by the square root of its diagonal
   peak, :func:`rfa._fitdata.modal_scales`) and the model scaled back: with the modal
   normalisation the fit, IPOPT's iterates included, is then the same in any units and for
@@ -64,9 +73,14 @@ __all__ = ["fit_minimum_state"]
 log = logging.getLogger(__name__)
 
 _SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
-_AGREE = 1e-5  # two starts agree when their J differ by less than this, relative
+#: IPOPT options that continue a run from its iterate and multipliers (barrier parameter kept small)
+_WARM_START = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9, "warm_start_bound_frac": 1e-9,
+               "warm_start_slack_bound_push": 1e-9, "warm_start_slack_bound_frac": 1e-9,
+               "warm_start_mult_bound_push": 1e-9, "mu_init": 1e-9}
+_AGREE = 1e-5  # two starts agree when their J differ by less than this, relative,
+_EXACT = 1e-9  # or by less than this fraction of J without lags (exact data: J at rounding level)
 _NLS_ONLY = ("initial", "complex_pairs", "pole_separation", "max_iter", "tol", "start_sweeps", "ipopt_options",
-             "hessian")
+             "hessian", "screen_iterations")
 _ALS_ONLY = ("als_iterations",)
 
 
@@ -147,11 +161,22 @@ class _NLSProblem:
                 "mu_strategy": "adaptive", "acceptable_iter": 3, "acceptable_tol": 1e-5,
                 "acceptable_obj_change_tol": 1e-9}
         opts.update(ipopt_options or {})
-        t0 = time.perf_counter()
-        self.solver = ipopt.callback_nlp("minimum_state", nx, self._oracle, A,
-                                         {f"ipopt.{key}": value for key, value in opts.items()})
-        self.build_time = time.perf_counter() - t0
+        self._opts, self._A, self.max_iter = opts, A, int(opts["max_iter"])
+        self._solvers, self.build_time = {}, 0.0
         self._cache = (None, -1, None)
+
+    def _solver(self, max_iter, warm=False):
+        """The IPOPT solver with that iteration limit (warm: started from a previous run's multipliers)."""
+        key = (int(max_iter), bool(warm))
+        if key not in self._solvers:
+            opts = dict(self._opts, max_iter=int(max_iter))
+            if warm:
+                opts.update(_WARM_START)
+            t0 = time.perf_counter()
+            self._solvers[key] = ipopt.callback_nlp("minimum_state", self.nx, self._oracle, self._A,
+                                                    {f"ipopt.{k}": v for k, v in opts.items()})
+            self.build_time += time.perf_counter() - t0
+        return self._solvers[key]
 
     def split(self, x):
         """x -> (theta, D (m, n_p))."""
@@ -194,33 +219,48 @@ class _NLSProblem:
         x = np.clip(np.concatenate([theta / self.kref, D[:, perm].ravel()]), self.lbx, self.ubx)
         return self.split(x)
 
-    def solve(self, theta, D):
-        """One IPOPT run from (theta, D); returns (theta, D, E, stats) with the poles inside the bounds."""
+    def solve(self, theta, D, max_iter=None):
+        """One IPOPT run from (theta, D); returns (theta, D, E, stats) with the poles inside the bounds.
+
+        With ``max_iter`` below the problem's limit the run may stop there unconverged
+        (``stats["screened"]``): :meth:`resume` continues it.
+        """
         theta, D = self.feasible(theta, D)
         x0 = np.concatenate([theta / self.kref, _normalise_columns(D, self.layout).ravel()])
+        limit = self.max_iter if max_iter is None else min(int(max_iter), self.max_iter)
+        return self._run(self._solver(limit), x0, {}, screened=limit < self.max_iter)
+
+    def resume(self, run):
+        """Continue a screened run (its stats) from its last iterate and multipliers to the full limit."""
+        theta, D, E, st = self._run(self._solver(self.max_iter - run["iterations"], warm=True), run["_x"],
+                                    {"lam_x0": run["_lam_x"], "lam_g0": run["_lam_g"]}, screened=False)
+        st.update(iterations=run["iterations"] + st["iterations"], time=run["time"] + st["time"], resumed=True,
+                  screened_J=run["J"], ipopt_time=run["ipopt_time"] + st["ipopt_time"])
+        return theta, D, E, st
+
+    def _run(self, solver, x0, warm, screened):
         t0 = time.perf_counter()
-        out, stats = ipopt.solve(self.solver, x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=0.0, ubg=np.inf)
+        out, stats = ipopt.solve(solver, x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=0.0, ubg=np.inf, **warm)
         # the bounds hold to IPOPT's bound_relax_factor: clip onto the stable intervals
         x = np.clip(np.asarray(out["x"], dtype=float).ravel(), self.lbx, self.ubx)
         theta, D = self.split(x)
         E = self.cost.best_E(theta, D)
         f = self.cost.evaluate(theta, D, E, 0)["f"]
-        return theta, D, E, {"status": stats.get("return_status", "unknown"),
-                             "success": bool(stats.get("success", False)),
-                             "iterations": int(stats.get("iter_count", -1)),
-                             "J": float(np.sqrt(f * self.cost.f0)),
-                             "time": time.perf_counter() - t0}
+        status = stats.get("return_status", "unknown")
+        st = {"status": status, "success": bool(stats.get("success", False)),
+              "iterations": int(stats.get("iter_count", -1)), "J": float(np.sqrt(f * self.cost.f0)),
+              "time": time.perf_counter() - t0,
+              "screened": bool(screened and status == "Maximum_Iterations_Exceeded")}
+        st["ipopt_time"] = st["time"]
+        if st["screened"]:  # what resume needs (not kept in fit_info)
+            st.update(_x=x, _lam_x=np.asarray(out["lam_x"]).ravel(), _lam_g=np.asarray(out["lam_g"]).ravel())
+        return theta, D, E, st
 
 
 def _normalise_columns(D, layout):
     """Columns of D (and pairs of columns) scaled to unit norm where they are not zero (E follows)."""
     D = np.array(D, dtype=float)
-    n = layout.n_states
-    groups = [[l, l + n] if layout.complex else [l] for l in range(layout.n_real)]
-    groups += [[layout.n_real + 2 * k, layout.n_real + 2 * k + 1] for k in range(layout.n_pairs)]
-    for cols in groups:
-        if layout.complex and len(cols) == 2 and layout.n_pairs and cols[0] >= layout.n_real:
-            cols = cols + [c + n for c in cols]
+    for cols in layout.column_groups():
         nrm = np.linalg.norm(D[:, cols])
         if nrm > 0:
             D[:, cols] /= nrm
@@ -505,7 +545,7 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
                       match_steady=True, initial_poles=None, initial=None, complex_coefficients=None,
                       complex_pairs=0, pole_separation=0.3, max_iter=1000, tol=1e-14, als_iterations=300,
                       start_sweeps=10, ipopt_options=None, hessian="gauss-newton", normalisation="modal",
-                      backward_table=None):
+                      backward_table=None, screen_iterations=30):
     r"""Fit Karpel's minimum-state form with n_p auxiliary states shared by all elements.
 
     Parameters
@@ -523,6 +563,10 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
         ``initial_poles``, log-spaced poles, Roger-SVD, relocated poles with pairs, then
         seeded random starts; they stop once two reach the same J to 1e-5. ALS: random
         pole sets, all run). The best J is kept.
+    screen_iterations : int or None
+        NLS with several starts: IPOPT iterations of each start before only the best start
+        that has not converged is continued (to ``max_iter`` in all); None runs every
+        start to convergence.
     seed : int
         Seed of the random starts.
     pole_bounds : (float, float), optional
@@ -577,7 +621,8 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
         ``fit_info``: method, status (IPOPT return status of the kept start), converged,
         J (Appendix A, as :func:`rfa.fit_error`), J_modal, the minimised J of the
         normalisation used (``J_modal`` or ``J_appendix_a``), restarts (start, J, status,
-        iterations, time of each), time, build_time, pole_bounds, poles_at_bounds,
+        iterations, time (start included) and ipopt_time of each; ``screened`` for starts stopped by the screening,
+        ``resumed`` and ``screened_J`` for the one continued), time, build_time, pole_bounds, poles_at_bounds,
         poles_below_data (magnitudes below the smallest tabulated nonzero k), options.
 
     Raises
@@ -615,7 +660,8 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
     _check_method_options(method, {"initial": initial, "complex_pairs": complex_pairs,
                                    "pole_separation": pole_separation, "max_iter": max_iter, "tol": tol,
                                    "start_sweeps": start_sweeps, "ipopt_options": ipopt_options,
-                                   "hessian": hessian, "als_iterations": als_iterations})
+                                   "hessian": hessian, "als_iterations": als_iterations,
+                                   "screen_iterations": screen_iterations})
     complex_pairs = _check_int("complex_pairs", complex_pairs, 0)
     if 2 * complex_pairs > n_poles:
         raise ValueError(f"complex_pairs = {complex_pairs} pairs need {2 * complex_pairs} states, more than "
@@ -660,8 +706,11 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
     if nr > 1 and (1 + pole_separation) ** (nr - 1) > bounds[0] / bounds[1]:
         raise ValueError(f"{nr} poles separated by the ratio 1 + {pole_separation:g} do not fit inside "
                          f"pole_bounds ({bounds[0]:g}, {bounds[1]:g}): widen the bounds or lower pole_separation")
+    if screen_iterations is not None:
+        screen_iterations = _check_int("screen_iterations", screen_iterations, 1)
     info["options"].update(max_iter=max_iter, tol=tol, start_sweeps=start_sweeps, pole_separation=pole_separation,
-                           ipopt_options=dict(ipopt_options or {}), hessian=hessian)
+                           ipopt_options=dict(ipopt_options or {}), hessian=hessian,
+                           screen_iterations=screen_iterations)
     problem = _NLSProblem(data, layout, bounds, max_iter, tol, ipopt_options=ipopt_options,
                           separation=pole_separation, hessian=hessian)
     cost = problem.cost
@@ -690,20 +739,38 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
         starts.append(("relocated", relocated))
     while len(starts) < restarts:
         starts.append(("random", lambda: swept(_random_theta(data, layout, bounds, rng))))
-    best, runs = None, []
-    for name, make in starts[:max(restarts, 1 + (initial is not None) + (theta_init is not None))]:
+    starts = starts[:max(restarts, 1 + (initial is not None) + (theta_init is not None))]
+    screen = None if len(starts) == 1 or screen_iterations is None else screen_iterations
+    best, runs, screened = None, [], None
+    for name, make in starts:
         ts = time.perf_counter()
         theta0, D0 = make()
-        theta, D, E, st = problem.solve(theta0, D0)
+        theta, D, E, st = problem.solve(theta0, D0, max_iter=screen)
         st.update(start=name, time=time.perf_counter() - ts)
         runs.append(st)
         log.info("MS-NLS start %s: J = %.6e, IPOPT %s in %d iterations", name, st["J"], st["status"],
                  st["iterations"])
+        if st["screened"]:  # still descending at the screening limit: only the best such start goes on
+            if screened is None or st["J"] < screened[0]:
+                screened = (st["J"], theta, D, E, st)
+            continue
         if best is None or st["J"] < best[0]:
             best = (st["J"], theta, D, E, st)
-        Js = np.sort([r["J"] for r in runs])
-        if Js.size > 1 and Js[1] - Js[0] <= _AGREE * Js[0]:
+        Js = np.sort([r["J"] for r in runs if not r["screened"]])
+        if Js.size > 1 and Js[1] - Js[0] <= _AGREE * Js[0] + _EXACT * np.sqrt(cost.f0):
+            screened = None
             break  # the best J has been reached twice
+    if screened is not None:
+        theta, D, E, st = problem.resume(screened[4])
+        st["start"] = screened[4]["start"]
+        runs[runs.index(screened[4])] = st
+        log.info("MS-NLS start %s resumed: J = %.6e, IPOPT %s in %d iterations", st["start"], st["J"], st["status"],
+                 st["iterations"])
+        if best is None or st["J"] < best[0]:
+            best = (st["J"], theta, D, E, st)
+    for r in runs:
+        for key in ("_x", "_lam_x", "_lam_g"):
+            r.pop(key, None)
     J, theta, D, E, st = best
     info.update(status=st["status"], converged=st["status"] in _SUCCESS, restarts=runs,
                 time=time.perf_counter() - t0, build_time=problem.build_time, start=st["start"],

@@ -172,6 +172,13 @@ class PoleLayout:
         phi, d1, d2 = (np.concatenate(v, axis=1) for v in (phi, d1, d2))
         return phi, d1, d2
 
+    def column_groups(self):
+        """Indices of the columns of the real stacked D (rows of E) of each real pole and each pair,
+        real and imaginary parts together: the sets whose scale the reduced cost leaves free."""
+        n, nr = self.n_states, self.n_real
+        groups = [[l] for l in range(nr)] + [[nr + 2 * k, nr + 2 * k + 1] for k in range(self.n_pairs)]
+        return [g + [c + n for c in g] if self.complex else g for g in groups]
+
     def real_columns(self, z):
         """Complex columns (n, c) -> real stacked columns: (2n, c), or (2n, 2c) for complex coefficients."""
         z = np.asarray(z, dtype=complex)

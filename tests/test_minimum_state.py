@@ -81,6 +81,25 @@ def test_poles_respect_bounds_and_steady_is_exact():
     np.testing.assert_array_equal(model(0.0)[0], tab.A[0].real)
 
 
+def test_starts_are_screened_and_the_best_one_continued():
+    poles = -np.geomspace(0.05, 1.5, 6)
+    tab, _ = _known(3, poles, seed=1, nk=40)
+    model = rfa.fit_minimum_state(tab, 6, restarts=3, screen_iterations=4)
+    runs = model.fit_info["restarts"]
+    resumed = [r for r in runs if r.get("resumed")]
+    assert len(resumed) == 1 and resumed[0]["iterations"] > 4
+    others = [r for r in runs if not r.get("resumed")]
+    assert others and all(r["screened"] and r["iterations"] == 4 and r["status"] == "Maximum_Iterations_Exceeded"
+                          for r in others)
+    assert resumed[0]["screened_J"] <= min(r["J"] for r in others)  # the best screened start went on
+    assert model.fit_info["converged"] and rfa.fit_error(model, tab).J < 1e-8  # continued to the exact fit
+    np.testing.assert_allclose(np.sort(model.poles), np.sort(poles), rtol=1e-5)
+    one = rfa.fit_minimum_state(tab, 6, restarts=1, screen_iterations=4)  # one start: never screened
+    assert one.fit_info["restarts"][0]["iterations"] > 4 and not one.fit_info["restarts"][0]["screened"]
+    with pytest.raises(ValueError, match="screen_iterations"):
+        rfa.fit_minimum_state(tab, 2, screen_iterations=0)
+
+
 def test_continuation_start_and_fit_info_round_trip(tmp_path):
     poles = -np.geomspace(0.1, 1.0, 3)
     tab, _ = _known(2, poles, seed=5, nk=20)
@@ -322,6 +341,8 @@ def test_options_of_the_other_method_are_refused():
         rfa.fit_minimum_state(tab, 2, method="als", pole_separation=0.1, ipopt_options={"tol": 1e-8})
     with pytest.raises(ValueError, match=r"\['als_iterations'\] do not apply to method='nls'"):
         rfa.fit_minimum_state(tab, 2, als_iterations=50)
+    with pytest.raises(ValueError, match=r"\['screen_iterations'\] do not apply to method='als'"):
+        rfa.fit_minimum_state(tab, 2, method="als", screen_iterations=5)
     with pytest.raises(ValueError, match="complex_pairs"):
         rfa.fit_minimum_state(tab, 2, complex_pairs=2)
     with pytest.raises(ValueError, match="normalisation"):
