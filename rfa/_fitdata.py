@@ -38,6 +38,9 @@ real vectors the solvers work on (real parts of all frequencies, then imaginary 
 
 from __future__ import annotations
 
+import logging
+import warnings
+
 import numpy as np
 
 from ._table import GAFTable
@@ -47,13 +50,16 @@ class TooFewDataError(ValueError):
 
 
 __all__ = ["TooFewDataError", "FitData", "realify", "stack", "unstack_coefficients", "lstsq", "modal_weights",
-           "frequency_weights", "modal_scales", "element_normalisation", "NORMALISATIONS", "MODAL_FLOOR"]
+           "frequency_weights", "modal_scales", "element_normalisation", "NORMALISATIONS", "MODAL_FLOOR",
+           "slow_poles"]
 
 #: Element normalisations of the fit error (see the module notes).
 NORMALISATIONS = ("modal", "appendix-a")
 
 #: epsilon of the modal normalisation: couplings below this fraction of sqrt(n_i n_j) are measured against it.
 MODAL_FLOOR = 1e-2
+
+log = logging.getLogger(__name__)
 
 _UNCOUPLED = 1e-12  # a mode whose row and column stay below this fraction of max |A| has no aerodynamic coupling
 
@@ -422,6 +428,43 @@ def check_pole_bounds(pole_bounds, data):
     if lo >= hi:
         raise ValueError(f"pole_bounds = ({lo:g}, {hi:g}): the lower bound must be below the upper bound")
     return lo, hi
+
+
+def slow_poles(data, magnitudes, what, stacklevel=3):
+    """Pole magnitudes below the data: recorded, and warned where the default bounds would not put them.
+
+    A pole of magnitude below the smallest tabulated nonzero k has a lag s/(s + b) close to
+    1 at every tabulated point: its shape rests on the step between A(0) and the first
+    tabulated k alone (the log singularity of Theodorsen's function at k = 0 is fitted that
+    way). The default bounds allow down to half that k (:meth:`FitData.default_pole_bounds`);
+    further below a RuntimeWarning says so.
+
+    Parameters
+    ----------
+    data : FitData
+    magnitudes : array_like
+        |pole| (lags b of Roger, |r| of minimum-state poles and pairs), reduced.
+    what : str
+        The fit, for the messages ("minimum-state fit", "Roger fit").
+
+    Returns
+    -------
+    list of float
+        The magnitudes below the smallest tabulated nonzero k, ascending.
+    """
+    mags = np.abs(np.asarray(magnitudes, dtype=float).ravel())
+    k1 = float(np.min(np.abs(data.k[data.k != 0])))
+    below = np.sort(mags[mags < k1]).tolist()
+    if below:
+        log.info("%s: pole magnitudes %s below the smallest tabulated nonzero k = %g", what, below, k1)
+    floor = -data.default_pole_bounds()[1]
+    far = mags[mags < floor * (1 - 1e-9)]
+    if far.size:
+        warnings.warn(f"{what}: {far.size} pole(s) of magnitude {np.round(np.sort(far), 6).tolist()} "
+                      f"below the default upper pole bound {-floor:g} (the smallest tabulated nonzero k is "
+                      f"{k1:g}): their lags are hardly determined by the table (tabulate smaller k, or raise the "
+                      "upper pole bound)", RuntimeWarning, stacklevel=stacklevel + 1)
+    return below
 
 
 def modal_weights(importance, right=None, *, floor=1e-2):

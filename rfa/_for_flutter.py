@@ -28,8 +28,9 @@ roots say, and checks the result on the roots:
    :math:`\kappa_r` a Gaussian in :math:`\ln k` around :math:`k_r` (width the larger of
    ``width`` and the local table spacing, unit sum over the table), :math:`g_r` the gain of
    root r (1 at first). They replace the element normalisation of the fit (the fit's own
-   residual scale is divided out), and a ``floor`` relative to the largest keeps every
-   element in the fit. This is the physical weighting of Karpel and Hoadley (1991) with the
+   residual scale is divided out: the modal one for the formulations that take a
+   ``normalisation``, so that the weighted fit is the same in any units and modal
+   scaling), and a ``floor`` relative to the largest keeps every element in the fit. This is the physical weighting of Karpel and Hoadley (1991) with the
    weights taken from the eigenvector sensitivities of the critical roots themselves.
 4. **Flutter point.** At the reference flutter speed the root is harmonic and p-k exact: the
    model's root there is placed on it by the smallest change of the polynomial part
@@ -506,7 +507,7 @@ class _FlutterCriterion:
     """Reference roots, fit range, physical sensitivities and the check of a model."""
 
     def __init__(self, table, structure, V, reference, analysis, *, tol, damping_tol, valid_damping, damping_floor,
-                 max_frequency, margin, width, floor, neutral=1e-6, growth=1e-4):
+                 max_frequency, margin, width, floor, neutral=1e-6, growth=1e-4, normalisation="appendix-a"):
         self.margin = margin
         self.table, self.S, self.V, self.ref, self.analysis = table, structure, V, reference, analysis
         self.tol, self.damping_tol, self.damping_floor = tol, damping_tol, damping_floor
@@ -545,7 +546,8 @@ class _FlutterCriterion:
         self.A0_table = (table.A[0] if table.has_steady else table.A[0].real).real
         self.sens = self._sensitivities(reference.p[lightly], k_r, V[self.rows])
         self.kernel = self._kernel(k_r)
-        scale0 = FitData(self.fit_table).scale
+        self.normalisation = normalisation
+        scale0 = FitData(self.fit_table, normalisation=normalisation).scale  # the fit's own, divided out
         self.scale0 = np.where(scale0 > 0, scale0, np.inf)
         m = table.n_modes
         self.ps_k, self.ps_gain = np.zeros(0), np.zeros(0)
@@ -935,7 +937,7 @@ def _pin_flutter(crit, model, weights, iterations=5):
     Vf, wf = crit.ref.flutter
     c, qd = S.c, 0.5 * S.rho * Vf**2
     k = crit.fit_table.k
-    Sw = FitData(crit.fit_table, weights=weights).scale ** 2
+    Sw = FitData(crit.fit_table, weights=weights, normalisation=crit.normalisation).scale ** 2
     h = np.concatenate([np.einsum("l,lij->ij", k**2, Sw)[crit.free], np.einsum("l,lij->ij", k**4, Sw)[crit.free]])
     hinv = np.where(h > 0, 1.0 / np.where(h > 0, h, 1.0), 0.0)
     nf = int(crit.free.sum())
@@ -1051,8 +1053,24 @@ def _fit_size(crit, form, n, gain, *, weights=None, max_reweights=2, options=Non
         reweights, last = reweights + 1, fit_score
 
 
+def _fit_normalisation(form, fit_options):
+    """(normalisation, options): the element normalisation the fits of ``form`` apply, and their options.
+
+    The physical weights replace that normalisation (it is divided out of them), so it must be
+    the one the fit uses: formulations with a ``normalisation`` option fit with the modal one
+    (given explicitly unless the user chose), which makes the weighted fit the same for a table
+    in other units or with a mode rescaled; the others keep Appendix A's.
+    """
+    options = dict(fit_options)
+    if "normalisation" not in form.accepted_options():
+        return "appendix-a", options
+    options.setdefault("normalisation", "modal")
+    return options["normalisation"], options
+
+
 def _criterion(table, system, speeds, *, tol, damping_tol, valid_damping=0.05, damping_floor=0.005,
-               max_frequency=None, analysis=None, reference=None, margin=1.2, width=0.15, floor=1e-3):
+               max_frequency=None, analysis=None, reference=None, margin=1.2, width=0.15, floor=1e-3,
+               normalisation="appendix-a"):
     """Check the arguments shared by :func:`fit_for_flutter` and :func:`rfa.select_poles`; build the criterion."""
     if not isinstance(table, GAFTable):
         raise ValueError(f"table must be an rfa.GAFTable, got {type(table).__name__}")
@@ -1075,7 +1093,7 @@ def _criterion(table, system, speeds, *, tol, damping_tol, valid_damping=0.05, d
         raise ValueError("reference has no branch")
     for note in ref.notes:
         log.info("fit_for_flutter: reference: %s", note)
-    return _FlutterCriterion(table, S, V, ref, analysis, **opts)
+    return _FlutterCriterion(table, S, V, ref, analysis, normalisation=normalisation, **opts)
 
 
 def _size_step(scores):
@@ -1219,9 +1237,10 @@ def fit_for_flutter(table, system, speeds, *, formulation="ms", max_states=None,
     if "weights" not in form.accepted_options():
         raise ValueError(f"formulation {form.name!r} ({form.title}) takes no weights: the flutter-aware fit needs them")
     form.check_options(fit_options)
+    normalisation, fit_options = _fit_normalisation(form, fit_options)
     crit = _criterion(table, system, speeds, tol=tol, damping_tol=damping_tol, valid_damping=valid_damping,
                       damping_floor=damping_floor, max_frequency=max_frequency, analysis=analysis,
-                      reference=reference, margin=margin, width=width, floor=floor)
+                      reference=reference, margin=margin, width=width, floor=floor, normalisation=normalisation)
     m = table.n_modes
     if max_states is None:
         max_states = max(2 * m, 8) if form.states(1, m)[1] == 1 else form.states(4, m)[1]

@@ -62,7 +62,7 @@ import numpy as np
 
 from . import _ipopt as ipopt
 from ._als import als_fit, lag_values, polish_polynomial  # noqa: F401  (lag_values, polish_polynomial: former home)
-from ._fitdata import FitData, check_pole_bounds, lstsq, modal_scales
+from ._fitdata import FitData, check_pole_bounds, lstsq, modal_scales, slow_poles
 from ._model import MinimumStateModel, state_resolvent
 from ._ms_cost import MSCost, PoleLayout
 from ._roger import roger_lstsq
@@ -795,18 +795,7 @@ def _report_poles(data, layout, theta, bounds, info):
     span = bounds[1] - bounds[0]
     info["poles_at_bounds"] = int(np.sum((real - bounds[0] < 1e-9 * span) | (bounds[1] - real < 1e-9 * span)))
     mags = np.r_[np.abs(theta[:layout.n_real]), np.hypot(theta[layout.n_real::2], theta[layout.n_real + 1::2])]
-    k1 = float(np.min(np.abs(data.k[data.k != 0])))
-    info["poles_below_data"] = np.sort(mags[mags < k1]).tolist()
-    if info["poles_below_data"]:
-        log.info("minimum-state fit: pole magnitudes %s below the smallest tabulated nonzero k = %g",
-                 info["poles_below_data"], k1)
-    floor = -data.default_pole_bounds()[1]
-    far = mags[mags < floor * (1 - 1e-9)]
-    if far.size:
-        warnings.warn(f"minimum-state fit: {far.size} pole(s) of magnitude {np.round(np.sort(far), 6).tolist()} "
-                      f"below the default upper pole bound {-floor:g} (the smallest tabulated nonzero k is "
-                      f"{k1:g}): their lags are hardly determined by the table (tabulate smaller k, or raise the "
-                      "upper pole bound)", RuntimeWarning, stacklevel=3)
+    info["poles_below_data"] = slow_poles(data, mags, "minimum-state fit", stacklevel=3)
 
 
 def _fit_als(data, layout, restarts, rng, bounds, theta_init, max_iter, info, t0):

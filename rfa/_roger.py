@@ -15,7 +15,7 @@ import warnings
 
 import numpy as np
 
-from ._fitdata import FitData, lstsq, realify
+from ._fitdata import FitData, lstsq, realify, slow_poles
 from ._model import RogerModel
 
 __all__ = ["fit_roger"]
@@ -109,12 +109,19 @@ def fit_roger(table, lags=None, *, weights=None, match_steady=True, match_k=None
     -------
     rfa.RogerModel
         ``fit_info`` holds method, solver status, J (Appendix A, as :func:`rfa.fit_error`),
-        J_modal, normalisation, solve time, lags, constraints.
+        J_modal, normalisation, solve time, lags, constraints, poles_below_data (lags below
+        the smallest tabulated nonzero k).
 
     Raises
     ------
     ValueError
         Bad lags, weights, ``match_k`` outside the table, or more unknowns than data.
+
+    Warns
+    -----
+    RuntimeWarning
+        When Clarabel does not report an optimum, and for lags below half the smallest
+        tabulated nonzero k (and below k_max / 200): the table hardly determines them.
     RuntimeError
         If Clarabel reports the problem infeasible (e.g. too many ``match_k``) or fails.
 
@@ -212,4 +219,5 @@ def fit_roger(table, lags=None, *, weights=None, match_steady=True, match_k=None
     if status != cp.OPTIMAL:
         warnings.warn(f"Roger fit: Clarabel status {status!r} (J = {J:.4g}); the result may be inaccurate",
                       RuntimeWarning, stacklevel=2)
+    info["poles_below_data"] = slow_poles(data, lags, "Roger fit", stacklevel=2)
     return _model_from_coefficients(data, lags, coef, info)

@@ -18,7 +18,7 @@ import numpy as np
 
 from ._error import fit_error
 from ._fitdata import FitData, TooFewDataError, check_pole_bounds
-from ._for_flutter import _criterion, _fit_size, _sizes
+from ._for_flutter import _criterion, _fit_normalisation, _fit_size, _sizes
 from ._minimum_state import _check_int
 from ._registry import get_formulation
 from ._roger_lags import optimize_roger_lags  # noqa: F401  (its former home)
@@ -258,7 +258,9 @@ def select_poles(table, formulation="ms", *, max_states=8, tol=1e-3, restarts=3,
 def _select_for_flutter(table, form, system, speeds, *, max_states, tol, restarts, seed, weights, match_steady,
                         pole_bounds, stop_at_tol, flutter_tol, damping_tol, analysis, fit_options):
     """The sweep of :func:`select_poles` with the flutter criterion of :func:`rfa.fit_for_flutter`."""
-    crit = _criterion(table, system, speeds, tol=flutter_tol, damping_tol=damping_tol, analysis=analysis)
+    normalisation, fit_options = _fit_normalisation(form, fit_options)
+    crit = _criterion(table, system, speeds, tol=flutter_tol, damping_tol=damping_tol, analysis=analysis,
+                      normalisation=normalisation)
     sizes = _sizes(form, table.n_modes, 1, max_states)
     # weights given for the whole table, restricted to the k range of the fit
     user_weights = None if weights is None else FitData(table, weights=weights).weights[:crit.fit_table.n_k]

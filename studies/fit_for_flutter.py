@@ -25,18 +25,23 @@ which on this shared machine is closer to what an idle one would take (one BLAS 
 
 from __future__ import annotations
 
-import argparse
-import csv
-import time
-import warnings
-from pathlib import Path
+import os
 
-import numpy as np
-from threadpoolctl import threadpool_limits
+for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")  # before numpy and CasADi load their BLAS (threadpoolctl misses CasADi's)
 
-import flutter
-import rfa
-from flutter.cases import nastran_like_wing, strip_wing
+import argparse  # noqa: E402
+import csv  # noqa: E402
+import time  # noqa: E402
+import warnings  # noqa: E402
+from pathlib import Path  # noqa: E402
+
+import numpy as np  # noqa: E402
+from threadpoolctl import threadpool_limits  # noqa: E402
+
+import flutter  # noqa: E402
+import rfa  # noqa: E402
+from flutter.cases import nastran_like_wing, strip_wing  # noqa: E402
 
 def cases(names):
     """{name: (system, table)} of the requested cases."""

@@ -160,6 +160,25 @@ def test_reference_limited_when_p_k_itself_is_off(section):
     assert rfa.fit_for_flutter(table, case.system, V, damping_tol=0.25).status == "converged"
 
 
+def test_units_and_modal_scaling_change_neither_the_fit_nor_its_flutter_point(section):
+    """Table alpha L A L with the system L K L, L M L and density rho / alpha: the same problem in other units
+    and modal scaling; the physical weights replace the fit's own (modal) normalisation, so the same fit."""
+    case, table = section
+    V = np.linspace(1.2, 2.6, 15)
+    s = case.system
+    ref = rfa.fit_for_flutter(table, s, V, damping_tol=0.25)
+    for alpha, lam in ((1e-3, [1.0, 1.0]), (1.0, [1.0, 7.3])):
+        L = np.diag(lam)
+        tab = rfa.GAFTable(table.k, alpha * (L @ table.A @ L), table.reference_length)
+        other = flutter.AeroelasticSystem(L @ s.K @ L, L @ s.M @ L, None, reference_length=s.reference_length,
+                                          density=s.density / alpha)
+        fit = rfa.fit_for_flutter(tab, other, V, damping_tol=0.25)
+        assert fit.status == ref.status and fit.model.n_states == ref.model.n_states
+        np.testing.assert_allclose(fit.model.poles, ref.model.poles, rtol=1e-7)
+        np.testing.assert_allclose(fit.iterations[-1].flutter_model, ref.iterations[-1].flutter_model, rtol=1e-7)
+        np.testing.assert_allclose(fit.model(0.4j), alpha * (L @ ref.model(0.4j) @ L), rtol=1e-6)
+
+
 def test_given_reference_and_analysis(section):
     case, table = section
     V = np.linspace(1.2, 2.6, 15)

@@ -324,6 +324,23 @@ def test_real_table_features_rigid_mode_zero_rows_small_entries_no_steady_point(
     assert model.fit_info["poles_below_data"] == []
 
 
+def test_real_table_features_divide_by_no_zero_norm():
+    """Fits (NLS, ALS, a complex pair, Roger, the pole selection) and their errors on the table with a rigid
+    mode, an uncoupled mode, entries of 1e-3 and no k = 0: numpy raises on any division by zero or invalid
+    operation (CasADi turns one inside IPOPT into a failed solve, which the fit warns about)."""
+    tab, _ = _nastran_like()
+    with np.errstate(divide="raise", invalid="raise"), warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        models = [rfa.fit_minimum_state(tab, 3, restarts=2), rfa.fit_minimum_state(tab, 3, method="als", restarts=1),
+                  rfa.fit_minimum_state(tab, 3, complex_pairs=1, restarts=1), rfa.fit_roger(tab, [0.02, 0.3, 2.0]),
+                  rfa.select_poles(tab, "ms", max_states=3, tol=1e-6).model]
+        for model in models:
+            err = rfa.fit_error(model, tab)
+            assert np.isfinite(err.J) and np.isfinite(err.J_modal) and np.all(np.isfinite(err.relative_error))
+            assert np.all(np.isfinite(model(1j * tab.k)))
+    assert rfa.fit_error(models[0], tab).J_modal < 1e-7 and rfa.fit_error(models[3], tab).J_modal < 1e-7
+
+
 def test_a_pole_below_the_data_is_said():
     tab, true = _known(2, [-2e-4, -0.5], seed=6, nk=20)  # k from 0.02: the slow lag is a step at k = 0
     with pytest.warns(RuntimeWarning, match="below the default upper pole bound"):

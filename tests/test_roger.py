@@ -102,3 +102,17 @@ def test_bad_input():
         rfa.fit_roger(tab, LAGS, weights=np.ones(3))
     with pytest.raises(RuntimeError, match="no solution"):
         rfa.fit_roger(tab, LAGS, match_k=np.linspace(0.1, 1.4, 8))
+
+
+def test_a_lag_below_the_data_is_said():
+    # first nonzero k 0.1: the default bounds allow lags down to 0.5 * min(0.1, 1.5 / 100) = 0.0075
+    tab, _ = _roger_table(k=np.r_[0.0, np.linspace(0.1, 1.5, 12)])
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        model = rfa.fit_roger(tab, [0.05, 0.6])  # below k_1 but within the default bounds: recorded only
+    assert model.fit_info["poles_below_data"] == [pytest.approx(0.05)]
+    with pytest.warns(RuntimeWarning, match=r"Roger fit: 1 pole\(s\) of magnitude \[0.001\] below the default"):
+        model = rfa.fit_roger(tab, [1e-3, 0.6])
+    assert model.fit_info["poles_below_data"] == [pytest.approx(1e-3)]
