@@ -295,6 +295,7 @@ class MSCost:
         self.sel = np.zeros((lay.n_theta, len(lay.d1)))
         self.sel[lay.d1[:, 0], np.arange(len(lay.d1))] = 1.0
         self.same_t = (lay.d1[:, 1][:, None] == t[None, :]).astype(float)  # (n1, nT)
+        self._gauge_cache = None
         self.diagonal_terms = bool(np.array_equal(t, np.arange(nT)) and np.array_equal(p, t) and np.array_equal(q, t))
 
     # ------------------------------------------------------------------ pieces
@@ -563,6 +564,11 @@ class MSCost:
 
     def _gauge_maps(self):
         """(Ca, Cb) (n_g, n_p): the complex modal columns d_g = D (Ca[g] + i Cb[g]) whose scale is free."""
+        if self._gauge_cache is None:
+            self._gauge_cache = self._build_gauge_maps()
+        return self._gauge_cache
+
+    def _build_gauge_maps(self):
         lay = self.layout
         n, nr = lay.n_states, lay.n_real
         rows = []
