@@ -43,7 +43,6 @@ from dataclasses import dataclass
 from numbers import Integral
 
 import numpy as np
-from scipy.signal import find_peaks
 
 from ._results import DictMixin
 
@@ -180,6 +179,8 @@ def _fourier(y, dt, n_modes, real):
         X = np.fft.fftshift(np.fft.fft(y, nfft)) * dt
         w = 2 * np.pi * np.fft.fftshift(np.fft.fftfreq(nfft, dt))
     P = np.abs(X) ** 2
+    from scipy.signal import find_peaks  # here: scipy.signal (and scipy.stats) cost ~0.4 s to import
+
     peaks, props = find_peaks(P, prominence=0)
     peaks = peaks[np.abs(w[peaks]) > 0]
     dw = w[1] - w[0]

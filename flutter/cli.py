@@ -14,12 +14,15 @@ from __future__ import annotations
 import argparse
 import atexit
 import gc
+import os
 import sys
+import time
 from pathlib import Path
 
 __all__ = ["main", "build_parser", "run_interruptible"]
 
 EXIT_INPUT, EXIT_SOLVER, EXIT_INTERRUPT = 2, 1, 130
+_IMPORTED = time.perf_counter()
 
 
 class InputError(ValueError):
@@ -457,16 +460,43 @@ def cmd_simulate(args):
     _say(args, f"time response written to {out_file}")
 
 
+def _process_start():
+    """``time.perf_counter()`` at the start of this process when it was started to run the command line.
+
+    From ``/proc`` (Linux): the process's age, if this module was imported within 5 s of
+    the start (``flutter ...`` or ``python -m flutter.cli``); otherwise (another system, or
+    :func:`main` called from a long-running session) None.
+    """
+    now = time.perf_counter()
+    try:
+        with open("/proc/self/stat") as fh:
+            fields = fh.read().rsplit(")", 1)[1].split()  # after the command name: field 3 onwards
+        with open("/proc/uptime") as fh:
+            uptime = float(fh.read().split()[0])
+        age = uptime - int(fields[19]) / os.sysconf("SC_CLK_TCK")  # field 22: start time in clock ticks
+    except (OSError, ValueError, IndexError, AttributeError):
+        return None
+    return now - age if age >= 0 and age - (now - _IMPORTED) < 5.0 else None
+
+
 def cmd_study(args):
     from . import study
 
-    if args.case is None:
-        cases = study.default_cases()
-    elif args.case in study.CASES:
-        cases = study.CASES[args.case]()
-    else:
+    if args.case is not None and args.case not in study.CASES:
         raise InputError(f"unknown case {args.case!r}: available: {', '.join(study.CASES)} (or none for the default)")
-    results = study.run_study(cases, args.out, progress=not args.quiet, jobs=args.jobs)
+    if args.mach is not None and args.case not in (None, "compressor"):
+        raise InputError(f"--mach is the Mach number of the compressor row's cascade strips: it does not apply to "
+                         f"the case {args.case!r}")
+    if args.mach is not None and not 0.0 <= args.mach < 1.0:
+        raise InputError(f"--mach must be a subsonic Mach number, 0 <= M < 1, got {args.mach:g}")
+    # deferred: each worker computes the tables of its own cases (in parallel)
+    if args.case is None:
+        cases = study.default_cases(deferred=True, mach=args.mach or 0.0)
+    elif args.case == "compressor":
+        cases = study.compressor_row_cases(mach=args.mach or 0.0, deferred=True)
+    else:
+        cases = study.CASES[args.case](deferred=True)
+    results = study.run_study(cases, args.out, progress=not args.quiet, jobs=args.jobs, started=_process_start())
     failed = [res for res in results if "error" in res]
     for res in failed:
         print(f"flutter study: {res['title']} failed: {res['error']}", file=sys.stderr)
@@ -566,6 +596,10 @@ def build_parser():
                         "(an existing report folder is replaced)")
     p.add_argument("--jobs", type=_positive_int, default=None,
                    help="cases solved in parallel processes (default: min(2, CPUs, cases))")
+    p.add_argument("--mach", type=float, default=None,
+                   help="Mach number of the compressor row's cascade strips: 0 the incompressible lattice (the "
+                        "default; see the report), 0.5 the paper's inlet (compressible, acoustic duct modes; "
+                        "fitted with complex pole pairs, much slower)")
 
     p = add("case", "write a built-in case's GAF table and system file", cmd_case)
     p.add_argument("case", help="section (the typical section, nondimensional)")

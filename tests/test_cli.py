@@ -93,6 +93,8 @@ def test_fit_for_flutter(case_files, capsys):
         (["study", "nowhere"], "unknown case 'nowhere'"),
         (["case", "wing"], "unknown case 'wing'"),
         (["study", "section", "--out", "section_table.csv"], "exists and is not a folder"),
+        (["study", "section", "--mach", "0.5"], "--mach is the Mach number of the compressor row's cascade strips"),
+        (["study", "compressor", "--mach", "1.2"], "--mach must be a subsonic Mach number"),
     ],
 )
 def test_bad_input_is_one_line(case_files, args, message):
@@ -130,6 +132,25 @@ def test_help_imports_no_heavy_module():
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert proc.returncode == 0, proc.stderr
     assert "HEAVY []" in proc.stdout
+
+
+def test_the_study_times_itself_from_the_start_of_its_process():
+    """``flutter study`` reports the wall time from the start of the process (its imports included)."""
+    code = ("import time\nimport flutter.cli as c\np = c._process_start()\nage = time.perf_counter() - p\n"
+            "print('AGE', 0 <= age < 5)\nc._IMPORTED += 10  # as if imported 10 s after the start: not the CLI's process\n"
+            "print('LATE', c._process_start())\n")
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    if Path("/proc/self/stat").exists():
+        assert "AGE True" in proc.stdout and "LATE None" in proc.stdout
+
+
+def test_the_study_imports_no_signal_processing():
+    """scipy.signal (and scipy.stats with it, ~0.4 s) is imported by the Fourier identification only."""
+    code = "import sys, flutter.study, flutter.cli\nprint('SIGNAL', 'scipy.signal' in sys.modules)\n"
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    assert "SIGNAL False" in proc.stdout
 
 
 def test_every_option_has_help_and_its_default_shown():

@@ -47,7 +47,14 @@ def test_report_is_self_contained(section_report):
     """Units stated once and used, definitions of J and of the relative error, the speed range, the files."""
     out, res = section_report
     text = (out / "report.md").read_text()
-    assert "J = sqrt(sum_ij e_ij)" in text and "M_ij = max(1, max_k |A_ij(ik_k)|^2)" in text
+    assert "J = sqrt(sum_ij e_ij)" in text and "M_ij = max(1, P_ij^2), P_ij = max_k |A_ij(ik_k)|" in text
+    # both J are defined, and which one the selection's target is on
+    assert "J_modal: the same sum with the modal normalisation M_ij = max(P_ij^2, 1e-4 P_ii P_jj)" in text
+    assert "The pole selection's target (J <= tol) is on this J." in text
+    assert "the NLS minimises J_modal, the selection stops on J of Appendix A" in text
+    assert "| states | J (Appendix A) | J_modal | largest relative error |" in text
+    # the starts named as the fits ran them
+    assert "continuation" in text and "log-spaced poles" in text and "Roger-SVD" not in text
     assert "Largest relative error: max over elements and k" in text
     assert "Speeds examined: V = 0.5 .. 2.6 b omega_theta (85 speeds)" in text
     assert "Nondimensional case: speeds in b omega_theta, frequencies in omega_theta" in text
@@ -56,7 +63,8 @@ def test_report_is_self_contained(section_report):
     assert "flutter frequency (omega_theta)" in text
     assert "of simulated time, computed in" in text  # not "N steps in 0.03 s"
     assert "all 4 elements" in text
-    assert "wall clock" in text and f"{res['fit']['time_s']:.2f} s" in text
+    assert "wall clock" in text and "s CPU" in text and "load average" in text
+    assert f"{res['fit']['time_s']:.2f} s" in text
     # the system file beside the table reruns the sweep with the command line
     import flutter
     from flutter.cli import main
@@ -196,3 +204,117 @@ def test_case_units_from_names_or_units():
     assert (case.velocity_unit, case.frequency_unit) == ("b omega_theta", "omega_theta")
     with pytest.raises(ValueError, match="contradicts"):
         StudyCase(**kw, units=TYPICAL_SECTION, frequency_unit="Hz")
+
+
+def test_the_reported_time_starts_at_started(tmp_path):
+    """The command line passes the start of its process: the report's wall time counts from there."""
+    import re
+    import time
+
+    run_study([typical_section_case()], tmp_path, progress=False, started=time.perf_counter() - 100.0)
+    wall = float(re.search(r"in ([0-9.]+) s wall clock", (tmp_path / "report.md").read_text()).group(1))
+    assert 100.0 <= wall < 400.0
+
+
+def test_deferred_cases_are_built_by_the_workers(tmp_path, monkeypatch):
+    """Deferred cases are built in the worker that runs them; their figures are drawn by any worker."""
+    import os
+
+    from flutter.study import DeferredCase, StudyCase
+
+    parent = os.getpid()
+    built = []
+
+    def build(name):
+        built.append(os.getpid())  # in the worker: not seen by this process
+        case = typical_section_case()
+        case.name, case.max_states = name, 2
+        case.tol = 0.5
+        return case
+
+    import functools
+
+    cases = [DeferredCase(f"s{i}", f"Section {i}", functools.partial(build, f"s{i}"), cost=i) for i in (1, 2)]
+    results = run_study(cases, tmp_path, progress=False, jobs=2)
+    assert built == []  # nothing was built in this process
+    assert [r["name"] for r in results] == ["s1", "s2"] and all("error" not in r for r in results)
+    for res in results:
+        for fig in res["figures"].values():
+            assert (tmp_path / fig).stat().st_size > 5_000, fig
+    assert os.getpid() == parent
+
+
+def test_a_deferred_case_that_fails_to_build_is_reported(tmp_path):
+    from flutter.study import DeferredCase
+
+    def broken():
+        raise ValueError("no table today")
+
+    def misnamed():
+        return typical_section_case()  # named "section", not "other"
+
+    cases = [DeferredCase("broken", "Broken case", broken), DeferredCase("other", "Other case", misnamed)]
+    for jobs in (1, 2):
+        results = run_study(cases, tmp_path / f"r{jobs}", progress=False, jobs=jobs)
+        assert results[0] == {"name": "broken", "title": "Broken case", "error": "ValueError: no table today"}
+        assert results[1]["error"].startswith("ValueError: deferred case 'other': build() must return a StudyCase "
+                                              "named 'other'")
+
+
+def test_figure_jobs_are_picklable_and_draw_the_figures(tmp_path):
+    """compute_case leaves the figures to FigureJob objects that another process can draw."""
+    import pickle
+
+    from flutter.study import compute_case
+
+    case = typical_section_case()
+    case.max_states, case.tol = 2, 0.5
+    res, jobs = compute_case(case, tmp_path)
+    assert sorted(p.name for p in tmp_path.glob("*.png")) == []
+    assert len(jobs) == len(res["figures"]) == 4
+    for job in pickle.loads(pickle.dumps(jobs)):
+        job.render()
+    for fig in res["figures"].values():
+        assert (tmp_path / fig).stat().st_size > 5_000, fig
+
+
+def test_complex_pole_pairs_in_the_results_and_report(tmp_path):
+    """A case fitted with complex-conjugate pairs (ms-complex): poles as [Re, Im] in JSON, a +- bi in the report."""
+    import rfa
+
+    case = typical_section_case()
+    # one real pole gives J = 0.08: the selection goes on to two states, one complex pair
+    case.formulation, case.max_states, case.tol = "ms-complex", 2, 0.05
+    res = run_study([case], tmp_path, progress=False)[0]
+    fit = res["fit"]
+    assert fit["method"] == "ms-complex" and fit["formulation"] == "MS-NLS complex poles"
+    assert fit["n_poles"] == 2 and [row[0] for row in fit["front"]] == [1, 2]
+    model = rfa.load_model(tmp_path / fit["model_file"])[0]  # (model, table)
+    assert model.n_states == 2 and model.has_complex_poles
+    on_disk = json.loads((tmp_path / "results.json").read_text())[0]["fit"]["poles"]
+    assert all(isinstance(p, list) for p in on_disk)
+    got = np.sort_complex(np.array([complex(*p) for p in on_disk]))
+    np.testing.assert_allclose(got, np.sort_complex(np.asarray(model.poles, dtype=complex)), rtol=1e-12)
+    assert got[0] == pytest.approx(np.conj(got[1]))
+    text = (tmp_path / "report.md").read_text()
+    re_, im = on_disk[0]
+    assert f"{re_:.4g} {'+' if im >= 0 else '-'} {abs(im):.4g}i" in text
+    assert "**2 states**" in text and "MS-COMPLEX 2 states" not in text  # the legend is in the figures only
+
+
+def test_deferred_compressor_cases_build_the_direct_ones():
+    """A deferred compressor case builds the same case (title, table, options) as the direct call."""
+    from flutter.study import compressor_row_cases
+
+    [deferred] = compressor_row_cases([0], deferred=True)
+    [direct] = compressor_row_cases([0])
+    built = deferred.resolve()
+    assert (deferred.name, deferred.title) == (built.name, built.title) == (direct.name, direct.title)
+    np.testing.assert_array_equal(built.table.A, direct.table.A)
+    assert (built.formulation, built.max_states, built.tol) == ("ms", 8, 1e-2)
+    # the main job's compressor is incompressible, and its description says why
+    assert "incompressible; at the paper's inlet Mach number 0.5" in built.description
+    assert "--mach 0.5" in built.description
+    # the compressible variant: complex pole pairs, larger models (not built here: its tables take seconds)
+    [comp] = compressor_row_cases([1], mach=0.5, deferred=True)
+    assert comp.build.args == (1, 0.5, "ms-complex", 10) and comp.cost > deferred.cost

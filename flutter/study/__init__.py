@@ -14,14 +14,16 @@ stale files. Cases run in parallel processes (two by default).
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from .._units import SI_HZ, TYPICAL_SECTION
-from ._pipeline import StudyCase, run_case
+from ._pipeline import DeferredCase, FigureJob, StudyCase, compute_case, run_case
 from ._runner import run_study
 from ._tasks import formulation_task, phase_sweep_task, selection_task
 
-__all__ = ["StudyCase", "run_case", "run_study", "typical_section_case", "compressor_row_cases", "dlm_wing_case",
+__all__ = ["StudyCase", "DeferredCase", "FigureJob", "run_case", "compute_case", "run_study", "typical_section_case", "compressor_row_cases", "dlm_wing_case",
            "default_cases",
            "CASES", "BLADE_MODES", "BLADE_MODE_NAMES", "selection_task", "formulation_task", "phase_sweep_task"]
 
@@ -64,7 +66,7 @@ BLADE_MODE_NAMES = ("1F", "2F", "1T")
 BLADE_MODES = (0, 2, 3)
 
 
-def compressor_row_cases(phase_numbers=(0, 1), mach=0.0):
+def compressor_row_cases(phase_numbers=(0, 1), mach=0.0, *, deferred=False, formulation=None, max_states=None):
     """The built-in 22-blade compressor row, one case per phase number (like the paper's Case 2).
 
     The blade's first two bending modes and first torsion mode per phase number
@@ -72,16 +74,57 @@ def compressor_row_cases(phase_numbers=(0, 1), mach=0.0):
     flutter diagrams over the case's speed range and the time response at the nominal
     inflow speed (166 m/s).
 
-    ``mach`` is the Mach number of the strip cascades (:func:`flutter.cases.compressor_row`).
-    The main job keeps 0 (the incompressible lattice) for now: at the paper's 0.5 the strips'
-    duct modes cut on inside the table's k range (phase number 1: mode 0 at k = 0.13-0.30
-    forward and 0.35-0.70 backward, modes +-1 from k = 2.9), and the square-root cusps they
-    put on the imaginary axis defeat the real-pole fits (two-sided MS-NLS with 8 poles: J = 1.1
-    instead of < 1e-2, in minutes): see ``studies/compressible_cascade.py``.
+    Parameters
+    ----------
+    phase_numbers : sequence of int
+    mach : float
+        Mach number of the strip cascades (:func:`flutter.cases.compressor_row`): 0 (the
+        main job's, the incompressible lattice) or the paper's 0.5 (``flutter study
+        compressor --mach 0.5``). See Notes for why the main job keeps 0.
+    deferred : bool
+        Return :class:`DeferredCase` objects, built (their tables computed) by the worker
+        that runs them.
+    formulation : str, optional
+        Of the pole selection; default "ms" (real poles) at Mach 0 and "ms-complex"
+        (complex-conjugate pole pairs, which the acoustic resonances call for) above.
+    max_states : int, optional
+        Largest model of the pole selection; default 8 at Mach 0, 10 above.
+
+    Returns
+    -------
+    list of StudyCase (or DeferredCase)
+
+    Notes
+    -----
+    Why the main job keeps Mach 0 (the incompressible lattice), measured with
+    ``flutter study compressor --mach 0.5`` (the paper's inlet Mach number, complex pole
+    pairs, up to 10 states, the cases' default tables of 16 k up to 4.55): the strips' duct
+    modes cut on inside the k band of the blade's roots (k = 0.30-3.03 over 100-250 m/s).
+    At phase number 0 only the modes +-1 do, from k = 2.95 (the tip strip) to 4.38, above
+    every root but the 1T's below 103 m/s: 10 states give J = 0.011 and the three methods
+    and the time response agree (time against state space 0.02 % in frequency, 0.08 % in
+    damping). At phase number 1 the forward mode 0 cuts on at k = 0.13-0.44 and the backward
+    one (phase number N - 1) at k = 0.35-0.87, right across the 1F roots (k = 0.45 at the
+    nominal 166 m/s), and again from k = 2.8: ten strips put twenty square-root cusps there.
+    Ten states leave J = 0.16 (real poles, eight: J = 1.07); the state space then loses the
+    1T branch to a lightly damped aerodynamic pair (615 Hz) and its 1F damping is 6 % off
+    double scanning. On the table cut at the first k above the roots' (3.57), 16 states
+    with three starts still leave J = 0.016, after 85 s for that size alone. The run takes
+    99 s wall, 36 s CPU (load 6-9), against the main job's budget of 20 s: a compressible
+    main job needs fits of the acoustic resonances that this form does not give in that time.
     """
+    phase_numbers = [int(n) for n in phase_numbers]
+    formulation = formulation or ("ms" if mach == 0 else "ms-complex")
+    max_states = max_states or (8 if mach == 0 else 10)
+    if deferred:
+        return [DeferredCase(
+            name=f"compressor_n{n}", title=_compressor_title(n),
+            build=functools.partial(_one_compressor_case, n, mach, formulation, max_states),
+            # the phase numbers with complex modes fit both travelling directions: twice the data
+            cost=max_states ** 2 * (1 if n == 0 else 2) * 9 * 16) for n in phase_numbers]
     from ..cases import compressor_row
 
-    row = compressor_row(modes=BLADE_MODES, mach=mach)
+    row = compressor_row(_N_BLADES, modes=BLADE_MODES, mach=mach)
     span = row.geometry.span_stations
     annulus = np.pi * (span[-1] ** 2 - span[0] ** 2)  # m^2, axial inflow through the blade row
     cases = []
@@ -96,13 +139,14 @@ def compressor_row_cases(phase_numbers=(0, 1), mach=0.0):
         f = row.frequencies(n) / (2 * np.pi)
         cases.append(StudyCase(
             name=f"compressor_n{n}",
-            title=f"Compressor row, phase number {n} (sigma = {np.degrees(row.phase_angle(n)):.4g} deg)",
+            title=_compressor_title(n),
             system=system,
             table=table,
             backward_table=back,
             velocities=np.linspace(row.speed_range[0], row.speed_range[1], 61),
             nominal_velocity=row.nominal_speed,
-            max_states=8,
+            max_states=max_states,
+            formulation=formulation,
             tol=1e-2,
             units=SI_HZ,
             description=(
@@ -112,7 +156,7 @@ def compressor_row_cases(phase_numbers=(0, 1), mach=0.0):
                 f"{'real' if n in (0, row.n_blades / 2) else 'complex'} modes). Retained: the blade's first two "
                 f"bending modes and first torsion mode, {', '.join(f'{x} {fx:.1f} Hz' for x, fx in zip(names, f))} "
                 f"in vacuo (sector modes {sector}). Flat-plate cascade strip aerodynamics "
-                f"({'incompressible' if mach == 0 else f'compressible, Mach number {mach:g}'}), density {row.density:.4g} kg/m^3, reference chord {row.reference_length:.4g} m, "
+                f"({_INCOMPRESSIBLE if mach == 0 else f'compressible, Mach number {mach:g}'}), density {row.density:.4g} kg/m^3, reference chord {row.reference_length:.4g} m, "
                 f"nominal inflow {row.nominal_speed:g} m/s (mass flow {row.density * annulus * row.nominal_speed:.0f} kg/s "
                 f"through the {annulus:.3g} m^2 annulus)."
             ),
@@ -123,11 +167,32 @@ def compressor_row_cases(phase_numbers=(0, 1), mach=0.0):
     return cases
 
 
+_INCOMPRESSIBLE = (
+    "incompressible; at the paper's inlet Mach number 0.5 the acoustic duct modes of phase number 1 cut on "
+    "across the k band of the 1F roots and no minimum-state model within the main job's time reaches J <= 0.01: "
+    "`flutter study compressor --mach 0.5` runs it, see the README")
+
+#: Blades of the study's compressor row (the paper's 22).
+_N_BLADES = 22
+
+
+def _compressor_title(n):
+    return f"Compressor row, phase number {n} (sigma = {360.0 * n / _N_BLADES:.4g} deg)"
+
+
+def _one_compressor_case(n, mach, formulation, max_states):
+    """The compressor case of phase number n (what a :class:`DeferredCase` of it builds)."""
+    return compressor_row_cases([n], mach, formulation=formulation, max_states=max_states)[0]
+
+
 def _relabel(table, names):
     """``table`` with its coordinates named ``names`` (1F, 2F, 1T)."""
     import rfa
 
     return rfa.GAFTable(table.k, table.A, table.reference_length, labels=names, meta=table.meta)
+
+
+_WING_TITLE = "DLM wing (Goland, free-free, Nastran-like table), Mach {mach:g}"
 
 
 def dlm_wing_case(mach=0.5, velocities=None):
@@ -152,7 +217,7 @@ def dlm_wing_case(mach=0.5, velocities=None):
     modes = ", ".join(f"{lab} {fi:.1f}" for lab, fi in zip(wing.labels, f))
     return StudyCase(
         name="wing",
-        title=f"DLM wing (Goland, free-free, Nastran-like table), Mach {mach:g}",
+        title=_WING_TITLE.format(mach=mach),
         system=wing.system,
         table=table,
         velocities=V,
@@ -175,15 +240,30 @@ def dlm_wing_case(mach=0.5, velocities=None):
     )
 
 
+def _section_cases(deferred=False):
+    return [typical_section_case()]  # cheap to build (Theodorsen's function on 16 k): never deferred
+
+
+def _wing_cases(deferred=False):
+    if deferred:
+        return [DeferredCase("wing", _WING_TITLE.format(mach=0.5), dlm_wing_case, cost=6**2 * 100 * 20)]
+    return [dlm_wing_case()]
+
+
+#: The built-in cases of ``flutter study NAME``: NAME -> function(deferred=False) -> list of cases.
 CASES = {
-    "section": lambda: [typical_section_case()],
+    "section": _section_cases,
     "compressor": compressor_row_cases,
-    "wing": lambda: [dlm_wing_case()],
+    "wing": _wing_cases,
 }
 
 
-def default_cases():
-    """The embedded default: the compressor row (phase numbers 0 and 1) and the typical section."""
-    return compressor_row_cases() + [typical_section_case()]
+def default_cases(deferred=False, mach=0.0):
+    """The embedded default: the compressor row (phase numbers 0 and 1) and the typical section.
+
+    ``deferred``: the compressor cases as :class:`DeferredCase` (built by the workers of
+    :func:`run_study`); ``mach``: of the compressor row's strips (see :func:`compressor_row_cases`).
+    """
+    return compressor_row_cases(mach=mach, deferred=deferred) + [typical_section_case()]
 
 

@@ -27,7 +27,7 @@ from .._units import TYPICAL_SECTION, Units, units_for
 from ..io import save_system
 from . import _figures
 
-__all__ = ["StudyCase", "run_case"]
+__all__ = ["StudyCase", "DeferredCase", "FigureJob", "run_case", "compute_case"]
 
 log = logging.getLogger("flutter.study")
 
@@ -60,7 +60,11 @@ class StudyCase:
     exact_roots : callable or None
         V -> exact roots p (m,) for the comparison table, when the case has them.
     max_states : int
-        Largest number of minimum-state poles tried by the pole selection.
+        Largest number of auxiliary states tried by the pole selection.
+    formulation : str
+        Formulation of the pole selection (a name of :func:`rfa.formulations`): "ms"
+        (minimum state, real poles) or "ms-complex" (minimum state with complex-conjugate
+        pole pairs).
     tol : float
         Target fit error J for the pole selection.
     units : flutter._units.Units, optional
@@ -71,9 +75,10 @@ class StudyCase:
         The same as names ("m/s" with "Hz" or "rad/s"; "b omega_theta" with "omega_theta");
         set from ``units`` when not given.
     restarts : int
-        Starts per size of the pole selection: 1 keeps the Roger-SVD start and the
-        continuation from the previous size (random starts never won on the built-in
-        cases and cost as much as both).
+        Starts per size of the pole selection (``restarts`` of :func:`rfa.fit_minimum_state`):
+        1 runs the continuation from the previous size and log-spaced poles (real-pole
+        fits; log-spaced only with complex pairs); random starts never won on the
+        built-in cases and cost as much as both.
     steps_per_period : int
         Newmark steps per period of the highest aeroelastic mode (the paper used 60).
     periods : float
@@ -96,6 +101,7 @@ class StudyCase:
     nominal_fraction: float = 0.8
     exact_roots: Callable | None = None
     max_states: int = 8
+    formulation: str = "ms"
     tol: float = 1e-2
     units: Units | None = None
     velocity_unit: str | None = None
@@ -126,6 +132,38 @@ class StudyCase:
     def frequency_scale(self):
         """Factor from rad per unit time to :attr:`frequency_unit`."""
         return self.units.frequency_scale
+
+
+@dataclass(frozen=True)
+class DeferredCase:
+    """A :class:`StudyCase` built where it runs: in the worker process of :func:`flutter.study.run_study`.
+
+    Building a case computes its tables (the compressor row's cascade strips: about a
+    second per phase number); deferred, the tables of the cases are computed in parallel
+    by the workers instead of one after the other before the cases start.
+
+    Attributes
+    ----------
+    name, title : str
+        As the built case's (the report names a case whose build failed by them).
+    build : callable
+        () -> StudyCase.
+    cost : float
+        Relative run time, to start the longest cases first (any positive scale).
+    """
+
+    name: str
+    title: str
+    build: Callable = field(repr=False)
+    cost: float = 1.0
+
+    def resolve(self):
+        """The built :class:`StudyCase`, checked to carry this case's name."""
+        case = self.build()
+        if not isinstance(case, StudyCase) or case.name != self.name:
+            raise ValueError(f"deferred case {self.name!r}: build() must return a StudyCase named {self.name!r}, "
+                             f"got {case!r:.80}")
+        return case
 
 
 def _flutter_summary(res, case):
@@ -227,19 +265,58 @@ def run_case(case, out_dir, *, progress=None):
     dict
         JSON-serialisable results; figure paths are relative to ``out_dir``.
     """
+    result, figures = compute_case(case, out_dir, progress=progress)
+    for job in figures:
+        job.render()
+    return result
+
+
+def compute_case(case, out_dir, *, progress=None):
+    """:func:`run_case` without drawing its figures: (results, the :class:`FigureJob` that draw them).
+
+    The figures take about a third of a case's time; :func:`flutter.study.run_study`
+    draws them in whichever worker process is free.
+    """
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        result = _run_case(case, Path(out_dir), progress or (lambda text: None))
+        result, figures = _run_case(case, Path(out_dir), progress or (lambda text: None))
     notes = []
     for w in caught:  # solver notes (flagged roots, tolerance not met, ...) go into the report
         text = f"{w.category.__name__}: {w.message}"
         if text not in notes:
             notes.append(text)
     result["warnings"] = notes
-    return result
+    return result, figures
+
+
+@dataclass(frozen=True)
+class FigureJob:
+    """One figure of a case: ``function(*args, **kwargs)`` writes it (picklable, so any worker draws it)."""
+
+    function: Callable
+    args: tuple
+    kwargs: dict = field(default_factory=dict)
+
+    def render(self):
+        """Draw and write the figure (matplotlib's warnings go to the log, not into the report)."""
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            self.function(*self.args, **self.kwargs)
+        for w in caught:
+            log.info("figure %s: %s", self.args[-1], w.message)
+
+
+#: Elements of A drawn in a case's fit figure (the largest ones).
+_FIT_ELEMENTS = 4
+
+
+def _flutter_figure(results, path, **options):
+    """:func:`flutter._plots.flutter_diagram` returning nothing (no Figure to send between processes)."""
+    flutter_diagram(results, path, **options)
 
 
 def _run_case(case, out_dir, step):
+    figures = []
     name, fs, units = case.name, case.frequency_scale, case.units
     V = np.asarray(case.velocities, dtype=float)
     result = {"name": name, "title": case.title, "description": case.description, "velocity_unit": units.velocity,
@@ -260,7 +337,8 @@ def _run_case(case, out_dir, step):
     # ------------------------------------------------------------- fit with pole selection
     t0 = time.perf_counter()
     # complex modes: fit both travelling directions (phase n and N - n tables)
-    selection = rfa.select_poles(table, formulation="ms", max_states=case.max_states, tol=case.tol,
+    form = rfa.get_formulation(case.formulation)
+    selection = rfa.select_poles(table, formulation=form.name, max_states=case.max_states, tol=case.tol,
                                  restarts=case.restarts, backward_table=back)
     model = selection.model
     if model is None:  # tolerance not met (select_poles warned): keep the best model, say so in the report
@@ -268,19 +346,31 @@ def _run_case(case, out_dir, step):
     fit_time = time.perf_counter() - t0
     err = rfa.fit_error(model, table, backward_table=back)
     model.save(out_dir / f"{name}_model.npz", table=table)
-    front = [(pt.n_states, pt.J, pt.max_relative_error) for pt in selection.points]
+    # J (Appendix A) decides the selection; J_modal is what the NLS minimises (rfa.fit_error has both)
+    front = [(pt.n_states, pt.J, pt.max_relative_error,
+              float(rfa.fit_error(pt.model, table, backward_table=back).J_modal)) for pt in selection.points]
+    starts = []  # the starts the fits ran, in order of first use (continuation, log-spaced, ...)
+    for pt in selection.points:
+        for run in pt.model.fit_info.get("restarts", ()):
+            if run.get("start") not in starts:
+                starts.append(run.get("start"))
     result["fit"] = {
-        "formulation": "minimum state (CasADi NLS)", "n_poles": model.n_states, "two_sided": back is not None,
-        "poles": model.poles.tolist(), "J": float(err.J), "max_relative_error": float(err.max_relative_error),
+        "formulation": form.title, "method": form.name, "n_poles": model.n_states, "two_sided": back is not None,
+        "poles": _pole_list(model.poles), "J": float(err.J), "J_modal": float(err.J_modal), "max_relative_error": float(err.max_relative_error),
         "worst": [int(x) for x in err.worst], "worst_k": float(err.worst_k),
         "tol": case.tol, "tol_met": bool(err.J <= case.tol), "time_s": fit_time, "front": front,
-        "model_file": f"{name}_model.npz", "restarts": case.restarts,
+        "model_file": f"{name}_model.npz", "restarts": case.restarts, "starts": [str(x) for x in starts],
     }
-    shown = _figures.plot_fit(table, {f"MS {model.n_states} poles": model}, out_dir / f"{name}_fit.png",
-                              title=f"{case.title}: table and minimum-state fit", backward_table=back)
+    model_label = (f"MS {model.n_states} poles" if form.name == "ms" else
+                   f"{form.name.upper()} {model.n_states} states")
+    shown = _figures.largest_elements(table, _FIT_ELEMENTS)
+    figures.append(FigureJob(_figures.plot_fit, (table, {model_label: model}, out_dir / f"{name}_fit.png"),
+                             dict(count=_FIT_ELEMENTS, title=f"{case.title}: table and minimum-state fit",
+                                  backward_table=back)))
     result["fit"]["elements_shown"] = [[table.labels[i], table.labels[j]] for i, j in shown]
-    _figures.plot_selection(front, {f"MS {model.n_states}": model}, table, out_dir / f"{name}_selection.png",
-                            tol=case.tol, chosen=(model.n_states, err.J))
+    figures.append(FigureJob(_figures.plot_selection,
+                             (front, {model_label: model}, table, out_dir / f"{name}_selection.png"),
+                             dict(tol=case.tol, chosen=(model.n_states, err.J))))
     result["figures"].update(fit=f"{name}_fit.png", selection=f"{name}_selection.png")
     step("fit")
 
@@ -307,8 +397,9 @@ def _run_case(case, out_dir, step):
     if case.second_abscissa is not None:
         label, func = case.second_abscissa
         second = {"second_abscissa": func(Vs), "second_label": label}
-    flutter_diagram({_METHODS[m]: r for m, r in results.items()}, out_dir / f"{name}_flutter.png",
-                    units=units, velocity_label=units.speed_label(), title=case.title, **second)
+    figures.append(FigureJob(_flutter_figure, ({_METHODS[m]: r for m, r in results.items()},
+                                               out_dir / f"{name}_flutter.png"),
+                             dict(units=units, velocity_label=units.speed_label(), title=case.title, **second)))
     result["figures"]["flutter"] = f"{name}_flutter.png"
     step("flutter")
 
@@ -319,12 +410,15 @@ def _run_case(case, out_dir, step):
     t0 = time.perf_counter()
     out = newmark(system, model, V0, dt, n_steps, v0=initial_velocity(system))
     sim_time = time.perf_counter() - t0
-    # pencil 200 (default min(nt/3, 400)): Newmark's free response is an exact sum of discrete exponentials,
-    # so any pencil above the model order gives the same poles; 200 identifies them 3x faster on 10^4 steps
-    ident = identify(out.t, out.q, system.n_modes, pencil=min(200, max(2, out.t.size // 3)))
-    _figures.plot_time_response(out.t, out.q, list(system.labels), ident, out_dir / f"{name}_time.png",
-                                title=f"{case.title}: Newmark at V = {V0:.4g} {units.velocity}",
-                                time_unit=units.time)
+    # pencil 120 (default min(nt/3, 400)): Newmark's free response is an exact sum of discrete exponentials
+    # (2m + n_p of them), so a pencil well above the model order gives the same poles: on the built-in cases
+    # 120 and 200 agree to 5e-7 in frequency and damping, and 120 is 1.5x faster on 10^4 steps (the QR of
+    # the Hankel matrix costs ~ steps x pencil^2); below ~80 the automatic order starts to differ (1e-5)
+    ident = identify(out.t, out.q, system.n_modes, pencil=min(120, max(2, out.t.size // 3)))
+    figures.append(FigureJob(_figures.plot_time_response,
+                             (out.t, out.q, list(system.labels), ident, out_dir / f"{name}_time.png"),
+                             dict(title=f"{case.title}: Newmark at V = {V0:.4g} {units.velocity}",
+                                  time_unit=units.time)))
     result["figures"]["time"] = f"{name}_time.png"
     result["time"] = {"velocity": V0, "dt": dt, "n_steps": n_steps, "steps_per_period": case.steps_per_period,
                       "duration": float(n_steps * dt), "time_s": sim_time}
@@ -348,7 +442,12 @@ def _run_case(case, out_dir, step):
             row["exact"] = {"frequency": float(abs(pj.imag)) * fs, "damping": float(_damping(pj))}
     result["comparison"] = {"velocity": V0, "rows": rows}
     step("comparison")
-    return result
+    return result, figures
+
+
+def _pole_list(poles):
+    """Poles as JSON numbers: a real pole as a float, a complex one as [Re, Im]."""
+    return [float(p.real) if p.imag == 0 else [float(p.real), float(p.imag)] for p in np.asarray(poles, dtype=complex)]
 
 
 def _order_like(roots, reference):

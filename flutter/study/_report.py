@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import platform
 import time
 
@@ -24,6 +25,29 @@ def _pct(a, b, floor=0.0):
     if a is None or b is None or not np.isfinite(a) or not np.isfinite(b) or max(abs(b), floor) == 0:
         return "-"
     return f"{100 * (a - b) / max(abs(b), floor):+.2f} %"
+
+
+def _pole(r):
+    """A reduced pole of the results: a float, or [Re, Im] of a complex-conjugate pair."""
+    if isinstance(r, (list, tuple)):
+        return f"{r[0]:.4g} {'+' if r[1] >= 0 else '-'} {abs(r[1]):.4g}i"
+    return f"{r:.4g}"
+
+
+_START_NAMES = {"continuation": "the previous size's fit plus one pole (continuation)",
+                "log-spaced": "log-spaced poles over the tabulated k", "roger-svd": "a Roger-SVD guess",
+                "relocated": "relocated poles (vector-fitting-like)", "random": "random poles",
+                "initial_poles": "given poles"}
+
+
+def _starts(fit):
+    """'started from A and from B, the best kept' from the start names of the fits (fit_info restarts)."""
+    names = [_START_NAMES.get(x, x) for x in fit.get("starts", [])]
+    if not names:
+        return "started as rfa.fit_minimum_state does"
+    if len(names) == 1:
+        return f"started from {names[0]}"
+    return f"started from {', '.join(names[:-1])} and from {names[-1]} (where they apply), the best kept"
 
 
 def _rerun(res):
@@ -69,20 +93,24 @@ def _case_section(res):
         "",
         "### Rational approximation",
         "",
-        f"Automatic pole selection (minimum state, sizes 1, 2, ... until J <= {fit['tol']:g}, each started from a "
-        "Roger-SVD guess and from the previous size) chose "
-        f"**{fit['n_poles']} poles**: J = {_fmt(fit['J'])}, largest relative error {_fmt(100 * fit['max_relative_error'], 3)} %, "
+        f"Automatic pole selection ({fit.get('formulation', 'minimum state')}, sizes 1, 2, ... states until "
+        f"J <= {fit['tol']:g}; each fit {_starts(fit)}; the NLS minimises J_modal, the selection stops on J of "
+        "Appendix A, both defined above) chose "
+        f"**{fit['n_poles']} {'poles' if fit.get('method', 'ms') == 'ms' else 'states'}**: J = {_fmt(fit['J'])}"
+        + (f" (J_modal = {_fmt(fit['J_modal'])})" if fit.get("J_modal") is not None else "")
+        + f", largest relative error {_fmt(100 * fit['max_relative_error'], 3)} %, "
         f"fitted in {fit['time_s']:.2f} s (all sizes). Poles (reduced, s = p c / V): "
-        f"{', '.join(f'{r:.4g}' for r in fit['poles'])}. Model file: `{fit['model_file']}`."
+        f"{', '.join(_pole(r) for r in fit['poles'])}. Model file: `{fit['model_file']}`."
         + (" Complex modes: the model is fitted on both travelling directions (the tables of phase numbers "
            "n and N - n, i.e. A(ik) and A(-ik)), and J counts both." if fit.get("two_sided") else "")
         + ("" if fit["tol_met"] else f" **The target J was not reached within {fit['front'][-1][0]} states: "
            "the best model is used.**"),
         "",
-        "| states | J | largest relative error |",
-        "| ---: | ---: | ---: |",
+        "| states | J (Appendix A) | J_modal | largest relative error |",
+        "| ---: | ---: | ---: | ---: |",
     ]
-    lines += [f"| {int(n)} | {_fmt(J)} | {_fmt(100 * e, 3)} % |" for n, J, e in fit["front"]]
+    lines += [f"| {int(row[0])} | {_fmt(row[1])} | {_fmt(row[3] if len(row) > 3 else None)} | "
+              f"{_fmt(100 * row[2], 3)} % |" for row in fit["front"]]
     figs = res["figures"]
     shown = ", ".join(f"A[{i}, {j}]" for i, j in fit.get("elements_shown", []))
     m2 = tab["n_modes"] ** 2
@@ -179,7 +207,7 @@ def _pct_or_dash(x):
 
 def _summary(results):
     lines = ["## Summary", "",
-             "| case | MS poles | J | flutter speed: double scanning / fixed point / state space | "
+             "| case | MS states | J | flutter speed: double scanning / fixed point / state space | "
              "time vs state space: largest deviation f, a | time vs double scanning (modes with abs(a) < 0.03) |",
              "| --- | ---: | ---: | --- | --- | --- |"]
     for res in results:
@@ -210,8 +238,13 @@ _DEFINITIONS = [
     "- Minimum-state model (Karpel): A(s) ~ A0 + s A1 + s^2 A2 + s D (s I - R)^-1 E, R = diag(r_j), r_j < 0; "
     "each pole is one auxiliary state.",
     "- Fit error J (Appendix A of the paper): e_ij = (1/M_ij) sum_k |A_ij(ik_k) - Ahat_ij(ik_k)|^2 with "
-    "M_ij = max(1, max_k |A_ij(ik_k)|^2), J = sqrt(sum_ij e_ij), over the m x m elements and the tabulated k "
-    "(and the points s = -ik of the backward table for complex modes).",
+    "M_ij = max(1, P_ij^2), P_ij = max_k |A_ij(ik_k)|, J = sqrt(sum_ij e_ij), over the m x m elements and the "
+    "tabulated k (and the points s = -ik of the backward table for complex modes). The pole selection's target "
+    "(J <= tol) is on this J.",
+    "- J_modal: the same sum with the modal normalisation M_ij = max(P_ij^2, 1e-4 P_ii P_jj), which does not "
+    "change with the units of the table or the scaling of its modes; it is what the minimum-state NLS minimises "
+    "(rfa.fit_minimum_state's default). On tables whose elements reach 1 or more (the built-in cases) the two "
+    "are close; on tables below 1 (Nastran's QHH, 1e-3) J measures absolute errors and J_modal relative ones.",
     "- Largest relative error: max over elements and k of |A_ij(ik) - Ahat_ij(ik)| / max(max_k |A_ij|, "
     "0.001 max_ijk |A|) (elements below 0.1 % of the largest are measured against that floor).",
     "- Methods: double scanning = p-k on the interpolated table (Eq. 44-47); fixed point = Appendix B on the "
@@ -222,13 +255,18 @@ _DEFINITIONS = [
 ]
 
 
-def write_report(results, path, *, title="Flutter study", elapsed=None, jobs=1):
+def write_report(results, path, *, title="Flutter study", elapsed=None, jobs=1, cpu=None, load=None):
     """Write the Markdown report of ``results`` (list of :func:`run_case` dicts) to ``path``.
 
-    ``elapsed`` (s, wall clock of the study) and ``jobs`` (worker processes) are stated
-    at the top.
+    ``elapsed`` (s, wall clock of the study), ``cpu`` (s, CPU time of the study's
+    processes), ``jobs`` (worker processes) and ``load`` (the machine's 1-minute load
+    average when the study started) are stated at the top.
     """
-    ran = (f" in {elapsed:.1f} s wall clock ({jobs} process{'es' if jobs > 1 else ''})" if elapsed else "")
+    ran = ""
+    if elapsed:
+        procs = f"{jobs} process{'es' if jobs > 1 else ''}"
+        ran = f" in {elapsed:.1f} s wall clock" + (f", {cpu:.1f} s CPU" if cpu is not None else "") + f" ({procs}"
+        ran += (f"; load average {load:.1f} on {os.cpu_count()} CPUs when it started)" if load is not None else ")")
     lines = [f"# {title}", "",
              f"Generated {time.strftime('%Y-%m-%d %H:%M')} on {platform.node()} "
              f"(Python {platform.python_version()}){ran}. "

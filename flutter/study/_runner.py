@@ -6,7 +6,9 @@ untouched and only removes its own temporary folder; a finished run leaves exact
 files of this run (no stale figures of cases no longer run).
 
 Cases are independent; on a multi-core machine they run in worker processes (fork, so
-the workers start at once with the modules already imported), the longest first. The
+the workers start at once with the modules already imported), the longest first, each
+building its own tables (:class:`DeferredCase`); a case's figures are drawn as separate
+tasks by whichever worker is free once the case is computed. The
 workers ignore SIGINT: on Ctrl-C the parent terminates them, so the command stops at
 once instead of waiting for a fit to finish.
 """
@@ -24,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ._pipeline import run_case
+from ._pipeline import DeferredCase, compute_case, run_case
 from ._report import write_json, write_report
 
 __all__ = ["run_study"]
@@ -83,6 +85,8 @@ def _move_into_place(tmp, out):
 
 def _cost(case):
     """A rough ordering key of the cases' run times (largest first)."""
+    if isinstance(case, DeferredCase):
+        return case.cost
     two_sided = 2 if case.backward_table is not None else 1
     return case.max_states ** 2 * two_sided * case.table.n_modes ** 2 * case.table.n_k
 
@@ -98,29 +102,51 @@ def _worker_init(queue):
     _QUEUE = queue
 
 
-def _worker_run(index, out_dir):
-    case = _CASES[index]
+def _error(case, exc):
+    return {"name": case.name, "title": case.title, "error": f"{type(exc).__name__}: {exc}"}
 
+
+def _run_one(case, out_dir, progress, *, draw=True):
+    """Build ``case`` if it is deferred and run it: the result, and (``draw=False``) its figure jobs.
+
+    A solver error becomes the case's error entry (and no figures).
+    """
+    try:
+        if isinstance(case, DeferredCase):
+            case = case.resolve()
+        if draw:
+            return run_case(case, out_dir, progress=progress), []
+        return compute_case(case, out_dir, progress=progress)
+    except _SOLVER_ERRORS as exc:
+        return _error(case, exc), []
+
+
+def _worker_run(index, out_dir):
     def progress(text):
         _QUEUE.put((index, text))
 
+    return _run_one(_CASES[index], out_dir, progress, draw=False)
+
+
+def _worker_draw(index, job):
+    """Draw one figure of case ``index``; a solver-type error is returned (the case then reports it)."""
     try:
-        return run_case(case, out_dir, progress=progress)
+        job.render()
     except _SOLVER_ERRORS as exc:
-        return {"name": case.name, "title": case.title, "error": f"{type(exc).__name__}: {exc}"}
+        return _error(_CASES[index], exc)
+    return None
 
 
 # ------------------------------------------------------------------ parent side
 def _run_serial(cases, tmp, advance, results):
-    for n, case in enumerate(cases):
-        try:
-            results[n] = run_case(case, tmp, progress=lambda text, _n=n: advance(_n, text))
-        except _SOLVER_ERRORS as exc:  # a failing case is reported, the others still run
-            results[n] = {"name": case.name, "title": case.title, "error": f"{type(exc).__name__}: {exc}"}
+    for n, case in enumerate(cases):  # a failing case is reported, the others still run
+        results[n] = _run_one(case, tmp, lambda text, _n=n: advance(_n, text))[0]
         write_json([r for r in results if r is not None], tmp / "results.json")
 
 
 def _run_parallel(cases, tmp, advance, results, jobs):
+    """Cases in ``jobs`` forked workers, the longest first; each case's figures are drawn as separate
+    tasks once it is computed, by whichever worker is free (they are a third of a case's time)."""
     import multiprocessing as mp
 
     global _CASES
@@ -130,14 +156,24 @@ def _run_parallel(cases, tmp, advance, results, jobs):
     order = sorted(range(len(cases)), key=lambda n: -_cost(cases[n]))
     pool = ctx.Pool(jobs, initializer=_worker_init, initargs=(messages,))
     try:
-        pending = {n: pool.apply_async(_worker_run, (n, tmp)) for n in order}
+        pending = {("case", n): pool.apply_async(_worker_run, (n, tmp)) for n in order}
+        drawing = 0
         while pending:
             while not messages.empty():
                 advance(*messages.get())
-            for n in [n for n, job in pending.items() if job.ready()]:
-                results[n] = pending.pop(n).get()  # a non-solver error is re-raised here
-                write_json([r for r in results if r is not None], tmp / "results.json")
-            time.sleep(0.05)
+            for key in [key for key, job in pending.items() if job.ready()]:
+                kind, n = key[0], key[1]
+                out = pending.pop(key).get()  # a non-solver error is re-raised here
+                if kind == "case":
+                    results[n], figures = out
+                    for job in figures:
+                        pending[("figure", n, drawing)] = pool.apply_async(_worker_draw, (n, job))
+                        drawing += 1
+                elif out is not None:  # a figure failed: the case reports the error
+                    results[n] = out
+                if not any(k[1] == n for k in pending):
+                    write_json([r for r in results if r is not None], tmp / "results.json")
+            time.sleep(0.02)
         while not messages.empty():
             advance(*messages.get())
         pool.close()
@@ -149,12 +185,20 @@ def _run_parallel(cases, tmp, advance, results, jobs):
         _CASES = ()
 
 
-def run_study(cases=None, out="report", *, progress=True, title="Flutter study", jobs=None):
+def _cpu_seconds():
+    """User + system CPU seconds of this process and of its terminated (waited-for) children."""
+    t = os.times()
+    return t.user + t.system + t.children_user + t.children_system
+
+
+def run_study(cases=None, out="report", *, progress=True, title="Flutter study", jobs=None, started=None):
     """Run ``cases`` (default :func:`flutter.study.default_cases`) and write the report folder ``out``.
 
     Parameters
     ----------
-    cases : sequence of StudyCase, optional
+    cases : sequence of StudyCase or DeferredCase, optional
+        Deferred cases are built in the worker that runs them (their tables computed in
+        parallel).
     out : path-like
         Output folder. It receives ``report.md``, ``results.json``, PNG figures, the GAF
         tables (CSV), the system files and the fitted models (``.npz``). It is built
@@ -165,6 +209,10 @@ def run_study(cases=None, out="report", *, progress=True, title="Flutter study",
         Show progress bars (tqdm) on the steps.
     jobs : int, optional
         Worker processes (default: min(2, CPUs, cases)); 1 runs in this process.
+    started : float, optional
+        ``time.perf_counter()`` at the start of the run to report (the command line passes
+        the start of its process, so that the report's time includes the imports); default
+        the call of this function.
 
     Returns
     -------
@@ -177,7 +225,9 @@ def run_study(cases=None, out="report", *, progress=True, title="Flutter study",
 
     out = Path(out)
     _check_out(out)
-    start = time.perf_counter()
+    start = time.perf_counter() if started is None else float(started)
+    cpu0 = _cpu_seconds()
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
     cases = default_cases() if cases is None else list(cases)
     if jobs is None:
         jobs = min(2, os.cpu_count() or 1, len(cases))
@@ -201,7 +251,11 @@ def run_study(cases=None, out="report", *, progress=True, title="Flutter study",
             else:
                 _run_parallel(cases, tmp, advance, results, jobs)
         write_json(results, tmp / "results.json")
-        write_report(results, tmp / "report.md", title=title, elapsed=time.perf_counter() - start, jobs=jobs)
+        # the CPU time of this process since the start (its imports included when ``started`` is given) and
+        # of the workers, reaped by now
+        cpu = _cpu_seconds() - (0.0 if started is not None else cpu0)
+        write_report(results, tmp / "report.md", title=title, elapsed=time.perf_counter() - start, jobs=jobs,
+                     cpu=cpu, load=load)
         _move_into_place(tmp, out)
     finally:
         with contextlib.suppress(FileNotFoundError):
