@@ -597,9 +597,9 @@ def build_parser():
     p.add_argument("--jobs", type=_positive_int, default=None,
                    help="cases solved in parallel processes (default: min(2, CPUs, cases))")
     p.add_argument("--mach", type=float, default=None,
-                   help="Mach number of the compressor row's cascade strips: 0 the incompressible lattice (the "
-                        "default; see the report), 0.5 the paper's inlet (compressible, acoustic duct modes; "
-                        "fitted with complex pole pairs, much slower)")
+                   help="Mach number of the compressor row's cascade strips (default: 0, the incompressible "
+                        "lattice; the report says why); 0.5 is the paper's inlet: compressible, with acoustic duct "
+                        "modes, fitted with complex pole pairs and several times slower")
 
     p = add("case", "write a built-in case's GAF table and system file", cmd_case)
     p.add_argument("case", help="section (the typical section, nondimensional)")

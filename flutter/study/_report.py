@@ -34,7 +34,7 @@ def _pole(r):
     return f"{r:.4g}"
 
 
-_START_NAMES = {"continuation": "the previous size's fit plus one pole (continuation)",
+_START_NAMES = {"continuation": "the previous size's fit plus one pole (continuation, from the second size on)",
                 "log-spaced": "log-spaced poles over the tabulated k", "roger-svd": "a Roger-SVD guess",
                 "relocated": "relocated poles (vector-fitting-like)", "random": "random poles",
                 "initial_poles": "given poles"}
@@ -47,7 +47,7 @@ def _starts(fit):
         return "started as rfa.fit_minimum_state does"
     if len(names) == 1:
         return f"started from {names[0]}"
-    return f"started from {', '.join(names[:-1])} and from {names[-1]} (where they apply), the best kept"
+    return f"started from {', from '.join(names[:-1])} and from {names[-1]}, the best kept"
 
 
 def _rerun(res):

@@ -151,6 +151,10 @@ def _run_parallel(cases, tmp, advance, results, jobs):
 
     global _CASES
     _CASES = tuple(cases)
+    # matplotlib's import (~1 s) once here rather than in each worker: the forked workers share it
+    import matplotlib.backends.backend_agg  # noqa: F401
+    import matplotlib.figure  # noqa: F401
+
     ctx = mp.get_context("fork")
     messages = ctx.SimpleQueue()
     order = sorted(range(len(cases)), key=lambda n: -_cost(cases[n]))
