@@ -109,9 +109,10 @@ def compressor_row_cases(phase_numbers=(0, 1), mach=0.0, *, deferred=False, form
     Ten states leave J = 0.16 (real poles, eight: J = 1.07); the state space then loses the
     1T branch to a lightly damped aerodynamic pair (615 Hz) and its 1F damping is 6 % off
     double scanning. On the table cut at the first k above the roots' (3.57), 16 states
-    with three starts still leave J = 0.016, after 85 s for that size alone. The run takes
-    99 s wall, 36 s CPU (load 6-9), against the main job's budget of 20 s: a compressible
-    main job needs fits of the acoustic resonances that this form does not give in that time.
+    with three starts still left J = 0.016, after 85 s for that size alone. The run takes
+    26 s wall, 39 s CPU at load 1.2 (99 s at load 6-9), against the main job's budget of
+    20 s: a compressible main job needs fits of the acoustic resonances that this form does
+    not give in that time.
     """
     phase_numbers = [int(n) for n in phase_numbers]
     formulation = formulation or ("ms" if mach == 0 else "ms-complex")
