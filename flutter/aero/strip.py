@@ -45,6 +45,7 @@ import numpy as np
 
 from rfa import GAFTable
 
+from ._checks import check_mach
 from .cascade import FlatPlateCascade
 from .compressible_cascade import CompressibleCascade, cut_on_frequency, cut_on_modes
 
@@ -134,12 +135,7 @@ def _strip_table(radius, chord, stagger, elastic_axis, h, alpha, n_blades, k, ph
     c_ref = float(reference_chord)
     if not (np.isfinite(c_ref) and c_ref > 0):
         raise ValueError(f"reference_chord must be a positive length, got {reference_chord!r}")
-    try:
-        mach = float(mach)
-    except (TypeError, ValueError):
-        raise ValueError(f"mach must be a Mach number in [0, 1), got {mach!r}") from None
-    if not (np.isfinite(mach) and 0.0 <= mach < 1.0):
-        raise ValueError(f"mach must be a subsonic Mach number, 0 <= mach < 1, got {mach!r}")
+    mach = check_mach(mach, "strip theory")
     nv = H.shape[1]
     A = np.zeros((k.size, nv, nv), dtype=complex)
     for i in range(ns):
