@@ -752,8 +752,11 @@ def _run(args, name):
             print(f"{name}: note: {message}", file=sys.stderr)
 
     warnings.showwarning = note  # solver notes in one line each, no source lines
+    # Small dense matrices throughout: one BLAS thread is faster, much faster on a loaded machine.
+    # CasADi loads its own OpenBLAS (libcasadi-tp-openblas) with the first IPOPT solver; threadpoolctl
+    # does not know that library, which takes its thread count from the environment when it loads.
+    os.environ["OPENBLAS_NUM_THREADS"] = "1"
     try:
-        # small dense matrices throughout: one BLAS thread is faster, much faster on a loaded machine
         with threadpool_limits(limits=1):
             code = args.func(args)
     except SolverFailure as exc:

@@ -1,6 +1,7 @@
 """The command line: every subcommand end to end on the typical section, and one-line errors."""
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -143,6 +144,20 @@ def test_the_study_times_itself_from_the_start_of_its_process():
     assert proc.returncode == 0, proc.stderr
     if Path("/proc/self/stat").exists():
         assert "AGE True" in proc.stdout and "LATE None" in proc.stdout
+
+
+@pytest.mark.skipif(not Path("/proc/self/maps").exists(), reason="reads the loaded libraries from /proc")
+def test_casadi_blas_runs_one_thread(case_files):
+    """CasADi's own OpenBLAS, loaded by the first IPOPT fit, runs one thread like numpy's (CLI default)."""
+    code = ("import ctypes, sys\nfrom flutter.cli import main\n"
+            "assert main(['--quiet', 'fit', sys.argv[1], '--poles', '2', '--out', sys.argv[2]]) == 0\n"
+            "[lib] = {l.split()[-1] for l in open('/proc/self/maps') if 'casadi-tp-openblas' in l}\n"
+            "print('THREADS', ctypes.CDLL(lib).openblas_get_num_threads())\n")
+    env = {k: v for k, v in os.environ.items() if k != "OPENBLAS_NUM_THREADS"}
+    proc = subprocess.run([sys.executable, "-c", code, str(case_files / "section_table.csv"),
+                           str(case_files / "blas.npz")], capture_output=True, text=True, env=env)
+    assert proc.returncode == 0, proc.stderr
+    assert "THREADS 1" in proc.stdout
 
 
 def test_the_study_imports_no_signal_processing():
