@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import argparse
 import csv
-import time
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -25,18 +25,12 @@ from flutter.aero.dlm import DoubletLattice, planform
 from flutter.cases import dlm_wing
 from flutter.cases.dlm_wing import NASTRAN_K
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the studies' shared helpers
+from _timing import best_time  # noqa: E402
+
 MESHES = [(4, 8), (8, 12), (12, 20), (16, 30), (20, 40)]
 K_LISTS = {15: NASTRAN_K, 40: np.geomspace(1e-3, 10.0, 40)}
 DIRECT_MAX = 240  # boxes: above, panelaero on every box takes minutes for a table
-
-
-def best_time(fn, repeat):
-    out = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        out.append(time.perf_counter() - t0)
-    return min(out)
 
 
 def table_time(mesh, modes, k, lattice, repeat, reference_length, mach=0.5):
@@ -47,7 +41,7 @@ def table_time(mesh, modes, k, lattice, repeat, reference_length, mach=0.5):
         dlm.gaf(k, mach, displacement=zj, slope=sj, force_displacement=zl, reference_length=reference_length)
         return dlm
 
-    return best_time(build, repeat), build().n_kernel_panels
+    return best_time(build, repeat).wall, build().n_kernel_panels
 
 
 def tapered_modes(wing, mesh):

@@ -16,7 +16,7 @@ from __future__ import annotations
 import argparse
 import csv
 import os
-import time
+import sys
 import warnings
 from pathlib import Path
 
@@ -27,20 +27,8 @@ import flutter
 import rfa
 from flutter.cases import typical_section
 
-
-def best_time(fn, repeat=3):
-    """Smallest wall time and smallest CPU time (this process) of ``repeat`` calls.
-
-    The machine is shared: the smallest is the least disturbed by the other jobs, and the
-    CPU time says what the call itself costs when the wall time is stretched by the load.
-    """
-    wall, cpu = [], []
-    for _ in range(repeat):
-        t0, c0 = time.perf_counter(), time.process_time()
-        fn()
-        wall.append(time.perf_counter() - t0)
-        cpu.append(time.process_time() - c0)
-    return min(wall), min(cpu)
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the studies' shared helpers
+from _timing import best_time  # noqa: E402
 
 
 def synthetic_case(m, seed=0):
@@ -79,7 +67,7 @@ def run(modes=(10, 20, 40, 80), n_speeds=200, repeat=3):
                          ("fixed_point", lambda: flutter.fixed_point(case.system, fit, V)),
                          ("state_space_eigen", lambda: flutter.state_space_eigen(case.system, fit, V))):
             res = fn()
-            row("typical section", name, 2, res, best_time(fn, repeat))
+            row("typical section", name, 2, res, best_time(fn, repeat)[:2])
         for m in modes:
             system, table, model = synthetic_case(m)
             V = np.linspace(2.0, 6.0, n_speeds)
@@ -87,11 +75,8 @@ def run(modes=(10, 20, 40, 80), n_speeds=200, repeat=3):
             for name, fn in (("pk", lambda: flutter.pk(system, table, V)),
                              ("fixed_point", lambda: flutter.fixed_point(system, model, V)),
                              ("state_space_eigen", lambda: flutter.state_space_eigen(system, model, V))):
-                t0, c0 = time.perf_counter(), time.process_time()
-                res = fn()
-                first = time.perf_counter() - t0, time.process_time() - c0
-                more = best_time(fn, reps - 1) if reps > 1 else first
-                row(f"synthetic m={m}", name, m, res, (min(first[0], more[0]), min(first[1], more[1])))
+                wall, cpu, res = best_time(fn, reps)
+                row(f"synthetic m={m}", name, m, res, (wall, cpu))
     return rows
 
 

@@ -21,7 +21,7 @@ from __future__ import annotations
 import argparse
 import csv
 import tempfile
-import time
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -29,17 +29,10 @@ from threadpoolctl import threadpool_limits
 
 import rfa
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the studies' shared helpers
+from _timing import best_time  # noqa: E402
+
 N_MODES, N_K, MACHS = 100, 40, (0.0, 0.8)
-
-
-def best_time(fn, repeat):
-    """Smallest wall time of ``repeat`` calls (the least disturbed by other jobs on the machine)."""
-    out = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        out.append(time.perf_counter() - t0)
-    return min(out)
 
 
 def write_run(folder):
@@ -97,7 +90,7 @@ def run(repeat=3):
         assert all(np.array_equal(a, b) for a, b in zip(plain_loop_read(paths["text16"]), Q))
         tables = rfa.io.read_nastran_tables(paths["text16"], paths["bdf"])
         assert [t.n_k for t in tables.values()] == [N_K] * len(MACHS)
-        baseline = best_time(lambda: plain_loop_read(paths["text16"]), repeat)
+        baseline = best_time(lambda: plain_loop_read(paths["text16"]), repeat).wall
         cases = [
             ("OP4 formatted 1P,3E23.16, plain Python loop", lambda: plain_loop_read(paths["text16"]), paths["text16"]),
             ("OP4 formatted 1P,3E23.16", lambda: rfa.io.read_op4(paths["text16"]), paths["text16"]),
@@ -109,7 +102,7 @@ def run(repeat=3):
              lambda: rfa.io.read_nastran_tables(paths["text16"], paths["bdf"]), paths["text16"]),
         ]
         for name, fn, path in cases:
-            seconds = baseline if "plain" in name else best_time(fn, repeat)
+            seconds = baseline if "plain" in name else best_time(fn, repeat).wall
             values = 0 if name.startswith("bulk") else n_values
             rows.append(dict(what=name, megabytes=path.stat().st_size / 1e6, seconds=seconds,
                              mvalues_per_s=values / seconds / 1e6 if values else float("nan"),

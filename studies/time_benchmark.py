@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import argparse
 import json
-import time
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -36,6 +36,9 @@ from scipy.integrate import solve_ivp
 import flutter
 import rfa
 from flutter.cases import typical_section
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))  # the studies' shared helpers
+from _timing import best_time  # noqa: E402
 
 V_FLUTTER = 2.1839
 
@@ -74,12 +77,9 @@ def error(Y, ref, m):
 
 
 def timed(fn, repeat=1):
-    best, out = np.inf, None
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
+    """Smallest wall time of ``repeat`` calls and the last result."""
+    wall, _, out = best_time(fn, repeat)
+    return wall, out
 
 
 def run(n_steps=100_000, n_poles=4, newton_path=True, log=print):
