@@ -22,20 +22,43 @@ eigenvectors, and :math:`\mu_V, \mu_\omega` its derivatives (central differences
 
 The change :math:`\delta A` that measures the interpolation error:
 
-* ``"rational"`` interpolant (:mod:`rfa._interpolation`): its difference to the next-best
-  candidate of the cross-validation (one pole less), times the ratio
-  :math:`\epsilon(n_p)/\epsilon(n_p - 1)` of their cross-validation errors. Where the error of
-  the rational part falls geometrically with the number of poles, as it does for attached-flow
-  aerodynamics, the change of the flutter point between the two candidates is the error of the
-  poorer one, and the ratio scales it to the chosen one. Only a refit without nodes sees the
-  error of a rational part between the nodes (the residual spline is exact at them), and the
-  cross-validation is such refits.
+* ``"rational"`` interpolant (:mod:`rfa._interpolation`): its difference to the next candidate
+  of the cross-validation (one pole less; one more for none), times a rate :math:`\rho \le 1`.
+  Both interpolants reproduce the table, so their difference vanishes at the tabulated k and
+  has the shape of an interpolation error between them; where the error falls with the
+  number of poles at the rate :math:`\rho`, the difference is the error of the poorer
+  candidate and :math:`\rho` times it the chosen one's. The rate is measured where and how
+  the flutter point sees the table: the leave-one-out errors of the two candidates at the
+  :data:`NEAREST_NODES` cross-validation nodes nearest the flutter k, each mapped to the change
+  of the flutter point it would cause (the first-order formula above), give
+  :math:`\rho = \|\delta(n_p)\| / \|\delta(n_p')\|`. (The table-wide ratio of the
+  cross-validation errors is used when those are not known, e.g. a number of poles given by
+  the caller.) Only refits without nodes see the error of a rational part between the nodes
+  (the residual spline is exact at them); the cross-validation is such refits.
 * ``"spline"`` and ``"linear"``: the difference to the rational interpolant (much more accurate
   on smooth tables, so the change is their error).
 
+Complex systems interpolate two tables (the even/odd parts "re" and "im", see
+:func:`flutter.pk`); a root travelling forward sees :math:`\delta A_{re} + i\,\delta A_{im}`, one
+travelling backward :math:`\overline{\delta A_{re}} + i\,\overline{\delta A_{im}}`, and the changes
+of the flutter point are added with their signs, as the first-order formula says: the errors
+of the two tables largely cancel in what the flutter root sees (compressor row, 6 k: +-0.29 %
+each, 0.005 % together).
+
 The estimate is one relative number per flutter point, for speed and frequency alike:
-:math:`e = (\sum_t \max(|\delta V_t|/V, |\delta\omega_t|/|\omega|)^2)^{1/2}` over the tables t
-that are interpolated (one; two for complex systems).
+:math:`e = \max(|\delta V|/V, |\delta\omega|/|\omega|)`.
+
+What it measures and when it can fail: it is the size of the interpolation error at the
+flutter k, predicted from the table alone (``studies/pk_interpolation.py`` compares it with
+p-k on dense tables: within a factor 3 on 44 of the study's 46 tables, counting errors below
+1e-5 as 1e-5). It assumes smooth aerodynamics (analytic in k, as attached flow is): across
+the acoustic cut-on cusps of a compressible cascade every interpolant is 0.2-0.4 % off and
+the estimate does not see it. It cannot know where the error, as a function of k, changes
+sign: when that happens close to the flutter k the flutter point is more accurate than
+estimated (compressor row, 6 k linearly spaced: error 4.5e-5, estimate 8e-4, while the
+same interpolation error a little further from the node gives 3e-3). It is first order in
+the error (fine wherever it is below a few per cent), and on tables of 3 k or fewer, with no
+second candidate, it compares with linear interpolation.
 """
 
 from __future__ import annotations
@@ -50,6 +73,9 @@ from rfa import INTERPOLATIONS
 __all__ = ["INTERPOLATIONS", "interpolation_errors", "interpolation_info", "FlutterSensitivity"]
 
 log = logging.getLogger("flutter.pk")
+
+#: cross-validation nodes nearest the flutter k whose leave-one-out errors measure the local rate
+NEAREST_NODES = 2
 
 
 class FlutterSensitivity:
@@ -120,9 +146,47 @@ def interpolation_info(tables, method):
     return out
 
 
-def _contributions(tables, method, k, direction):
-    """(name, dA) per interpolated table: the change of A(i omega c/V) that measures its interpolation error."""
-    kk = np.array([k])
+def _as_seen(dA, name, direction):
+    """A change of an interpolated table's A(ik) as the flutter root sees it (both travelling directions).
+
+    Real systems: the table itself. Complex systems (even/odd tables "re", "im" with A_n = re + i im):
+    the forward wave sees dA_re + i dA_im, the backward one (A_n(-ik)) conj(dA_re) + i conj(dA_im).
+    """
+    if direction < 0:
+        dA = np.conj(dA)
+    return 1j * dA if name == "im" else dA
+
+
+def _local_rate(interp, other, sens, name, direction, nearest=NEAREST_NODES):
+    r"""How much better ``interp`` predicts than ``other`` what matters to this flutter point, near it.
+
+    The ratio :math:`\rho = (\sum_j |\delta_j(n_p)|^2 / \sum_j |\delta_j(n_p')|^2)^{1/2}` over the
+    ``nearest`` cross-validation nodes to the flutter k, :math:`\delta_j(n)` being the first-order
+    change of the flutter point (relative, speed and frequency) that the leave-one-out error at
+    node j of the candidate with n poles would cause. None if the errors are not known.
+    """
+    errors = getattr(interp, "loo_errors", {})
+    nodes = getattr(interp, "loo_nodes", np.zeros(0, int))
+    if other is None or interp.n_poles not in errors or other.n_poles not in errors or nodes.size == 0:
+        return None
+    near = np.argsort(np.abs(interp.k[nodes] - sens.k), kind="stable")[:nearest]
+
+    def size(n):
+        out = []
+        for e in errors[n][near]:
+            dV, dw = sens.delta(_as_seen(e, name, direction))
+            out.append((dV / sens.V) ** 2 + (dw / sens.w) ** 2)
+        return float(np.sqrt(np.sum(out)))
+
+    a, b = size(interp.n_poles), size(other.n_poles)
+    if not (np.isfinite(a) and np.isfinite(b)) or b == 0.0:
+        return None
+    return a / b
+
+
+def _contributions(tables, method, sens, direction):
+    """(name, what, factor, dA) per interpolated table: the change of A(i omega c/V) that measures its error."""
+    kk = np.array([sens.k])
     names = ["re", "im"] if "re" in tables else [1]
     out = []
     for name in names:
@@ -133,16 +197,15 @@ def _contributions(tables, method, k, direction):
                 alt, factor = tables[name].interpolant("linear"), 1.0
                 what = "linear"
             else:
+                local = _local_rate(interp, alt, sens, name, direction)
+                if local is not None:
+                    factor = min(local, 1.0)
                 what = f"rational, {alt.n_poles} poles, x {factor:.3g}"
         else:
             alt, factor = tables[name].interpolant("rational"), 1.0
             what = f"rational, {alt.n_poles} poles"
-        dv = factor * (alt.values(kk)[0] - interp.values(kk)[0])
-        if name == "im":
-            dv = 1j * (dv if direction > 0 else np.conj(dv))
-        elif name == "re" and direction < 0:
-            dv = np.conj(dv)
-        out.append((name, what, dv))
+        dA = factor * (alt.values(kk)[0] - interp.values(kk)[0])
+        out.append((name, what, factor, _as_seen(dA, name, direction)))
     return out
 
 
@@ -191,16 +254,17 @@ def interpolation_errors(system, parts, tables, method, result):
             entry.update(relative_error=float("nan"), velocity_error=float("nan"), frequency_error=float("nan"))
             out.append(entry)
             continue
-        terms, parts_out = [], []
-        for name, what, dA in _contributions(tables, method, sens.k, direction):
+        parts_out, total = [], np.zeros((2,))
+        for name, what, factor, dA in _contributions(tables, method, sens, direction):
             dV, dw = sens.delta(dA)
-            rel = max(abs(dV) / point.velocity, abs(dw) / max(point.frequency, np.finfo(float).tiny))
-            terms.append(rel)
-            parts_out.append(dict(table="forward" if name == 1 else name, compared_with=what, velocity_change=dV,
-                                  frequency_change=dw))
-        e = float(np.sqrt(np.sum(np.square(terms))))
+            total += (dV, dw)
+            parts_out.append(dict(table="forward" if name == 1 else name, compared_with=what, factor=float(factor),
+                                  velocity_change=dV, frequency_change=dw))
+        dV, dw = total
+        e = float(max(abs(dV) / point.velocity, abs(dw) / max(point.frequency, np.finfo(float).tiny)))
         entry.update(reduced_frequency=float(sens.k), relative_error=e, velocity_error=e * point.velocity,
-                     frequency_error=e * point.frequency, terms=parts_out)
+                     frequency_error=e * point.frequency, velocity_change=float(dV), frequency_change=float(dw),
+                     terms=parts_out)
         log.debug("interpolation error at V = %g: %.3g (relative)", point.velocity, e)
         out.append(entry)
     return out

@@ -82,3 +82,37 @@ def test_first_order_sensitivity_against_a_perturbed_table():
 def test_bad_interpolation_name_is_refused():
     with pytest.raises(ValueError, match="interpolation must be one of 'rational', 'spline', 'linear'"):
         _pk(typical_section(**SECTION).gaf(np.linspace(0.01, 3.0, 8)), interpolation="cubic")
+
+
+@pytest.mark.parametrize("nk, floor", [(7, 0.0), (9, 1e-5)])
+def test_estimate_brackets_the_error_of_a_table_the_study_does_not_use(nk, floor):
+    """Tables from k = 0 to 2 (the study's start at k = 0.01 and end at 3): error against the exact flutter point.
+
+    7 k: the error (1.4e-5) is above the study's floor and the estimate within 3x of it; 9 k: both
+    are below the floor (1e-5), where the study counts them as agreeing (studies/pk_interpolation.py).
+    """
+    res = _pk(typical_section(**SECTION).gaf(np.linspace(0.0, 2.0, nk)))
+    dV, dw, true, est = _errors(res)
+    assert (true > 1e-5) == (floor == 0.0)
+    r = max(est, floor) / max(true, floor)
+    assert 1 / 3 <= r <= 3, (true, est)
+    term = res.info["interpolation_error"][0]["terms"][0]
+    assert 0 < term["factor"] <= 1 and term["compared_with"].startswith("rational")
+
+
+def test_a_complex_root_sees_the_even_and_odd_tables_added_with_their_signs():
+    """What the estimate adds for a complex system is the change of A_n(ik) (forward root), of A_n(-ik) (backward).
+
+    Checked on the solver's own even/odd split of two random tables: a change of the "re" and "im"
+    tables equal to those tables themselves must be seen as A_n(ik), resp. conj(A_-n(ik)) = A_n(-ik).
+    """
+    from flutter._interpolation_error import _as_seen
+    from flutter._pk import _even_odd_split
+
+    rng = np.random.default_rng(1)
+    k = np.linspace(0.0, 1.0, 4)
+    A_n, A_m = rng.standard_normal((2, 4, 3, 3)) + 1j * rng.standard_normal((2, 4, 3, 3))
+    A_n[0] = A_m[0].conj()  # a steady state: A_n(0) = conj(A_-n(0))
+    split = _even_odd_split(rfa.GAFTable(k, A_n, 1.0), rfa.GAFTable(k, A_m, 1.0))
+    np.testing.assert_allclose(_as_seen(split["re"].A, "re", 1) + _as_seen(split["im"].A, "im", 1), A_n)
+    np.testing.assert_allclose(_as_seen(split["re"].A, "re", -1) + _as_seen(split["im"].A, "im", -1), A_m.conj())
