@@ -50,15 +50,19 @@ The estimate is one relative number per flutter point, for speed and frequency a
 
 What it measures and when it can fail: it is the size of the interpolation error at the
 flutter k, predicted from the table alone (``studies/pk_interpolation.py`` compares it with
-p-k on dense tables: within a factor 3 on 44 of the study's 46 tables, counting errors below
-1e-5 as 1e-5). It assumes smooth aerodynamics (analytic in k, as attached flow is): across
-the acoustic cut-on cusps of a compressible cascade every interpolant is 0.2-0.4 % off and
-the estimate does not see it. It cannot know where the error, as a function of k, changes
-sign: when that happens close to the flutter k the flutter point is more accurate than
-estimated (compressor row, 6 k linearly spaced: error 4.5e-5, estimate 8e-4, while the
-same interpolation error a little further from the node gives 3e-3). It is first order in
-the error (fine wherever it is below a few per cent), and on tables of 3 k or fewer, with no
-second candidate, it compares with linear interpolation.
+p-k on dense tables: within a factor 3 on 42 of its 44 rational tables, counting errors below
+1e-5 as 1e-5). It assumes that the error falls with the number of poles, as it does for
+smooth aerodynamics (analytic in k, as attached flow is): across the acoustic cut-on cusps of
+a compressible cascade every interpolant is 0.2-0.4 % off and the estimate does not see it.
+It cannot know where the error, as a function of k, changes sign: when that happens close to
+the flutter k the point is more accurate than estimated (compressor row, 6 k linearly spaced:
+error 4.5e-5, estimate 2.1e-3, the error being 2-3e-3 in the lower half of the same interval
+of tabulated k). It sees only what the candidates disagree on: when the cross-validation keeps
+no pole because an irregular end of the table dominates it (the Nastran-like DLM wing at
+Mach 0, nodes at k = 5 and 10), the candidates are all nearly the cubic spline near the flutter
+k and the estimate is 15x under the error (4e-7). It is first order in the error (fine wherever
+that is below a few per cent), and on tables of 3 k or fewer, with no second candidate, it
+compares with linear interpolation.
 """
 
 from __future__ import annotations
@@ -233,8 +237,9 @@ def interpolation_errors(system, parts, tables, method, result):
         Per flutter onset: branch, label, velocity, frequency (rad/s) of the crossing
         interpolated from the sweep (:meth:`FlutterResult.flutter_point` refines it), reduced_frequency,
         relative_error, velocity_error, frequency_error (the relative error times V and
-        omega), and per interpolated table the first-order change (velocity_change,
-        frequency_change) it was measured from.
+        omega), the signed first-order change (velocity_change, frequency_change) it is
+        made of, and per interpolated table (``terms``) its part of that change, what it was
+        compared with and the rate (``factor``) applied.
     """
     out = []
     with warnings.catch_warnings():

@@ -200,11 +200,12 @@ def summary(rows, floor=FLOOR):
 
 
 def cost(repeat=15):
-    """Median wall time of p-k with and without the interpolation error estimate, the table's interpolant built.
+    """Time p-k with and without the interpolation error estimate, the table's interpolant built.
 
     Section (16 k linearly spaced in [0.01, 3], 45 speeds) and the Nastran-like DLM wing (Mach 0.5,
-    its 15 k, 60 speeds); the two calls alternate, so that a drift of the machine's speed hits both,
-    and the extra cost is the median of the pairs' ratios.
+    its 15 k, 60 speeds). The two calls alternate, so that a drift of the machine's speed hits both;
+    printed: the smallest wall time of each (the least disturbed run) and the extra CPU time of the
+    estimate, the median of the pairs' CPU ratios.
     """
     from flutter.cases import nastran_like_wing, typical_section
 
@@ -214,22 +215,22 @@ def cost(repeat=15):
     v0 = w[w > 1e-6 * w.max()].min() * wing.reference_length / 2.0
     runs = {"section, 16 k": (sec.system, sec.gaf(np.linspace(0.01, 3.0, 16)), np.linspace(1.5, 2.6, 45)),
             "DLM wing M 0.5, 15 k": (wing.system, wing.gaf(mach=0.5), np.geomspace(1.0, 8.0, 60) * v0)}
-    print(f"\n{'case':<22} {'interpolant s':>13} {'p-k s':>8} {'p-k + estimate s':>17} {'extra':>7}")
+    print(f"\n{'case':<22} {'interpolant s':>13} {'p-k s':>8} {'p-k + estimate s':>17} {'extra CPU':>10}")
     for name, (system, table, speeds) in runs.items():
         t0 = time.perf_counter()
         table.interpolant("rational")
         build = time.perf_counter() - t0
-        times = {False: [], True: []}
+        wall, cpu = {False: [], True: []}, {False: [], True: []}
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
             for _ in range(repeat):
                 for with_estimate in (False, True):
-                    t0 = time.perf_counter()
+                    t0, c0 = time.perf_counter(), time.process_time()
                     flutter.pk(system, table, speeds, interpolation_error=with_estimate)
-                    times[with_estimate].append(time.perf_counter() - t0)
-        a, b = np.median(times[False]), np.median(times[True])
-        pairs = np.median(np.array(times[True]) / np.array(times[False]))  # pair by pair: robust to drift
-        print(f"{name:<22} {build:>13.3f} {a:>8.3f} {b:>17.3f} {100 * (pairs - 1):>+6.1f}%")
+                    wall[with_estimate].append(time.perf_counter() - t0)
+                    cpu[with_estimate].append(time.process_time() - c0)
+        extra = np.median(np.array(cpu[True]) / np.array(cpu[False])) - 1
+        print(f"{name:<22} {build:>13.3f} {min(wall[False]):>8.3f} {min(wall[True]):>17.3f} {100 * extra:>+9.1f}%")
 
 
 def main(argv=None):

@@ -1,6 +1,8 @@
 """p-k on coarse tables: the interpolation default meets issue 17's targets and reports its error."""
 
+import importlib.util
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -116,3 +118,17 @@ def test_a_complex_root_sees_the_even_and_odd_tables_added_with_their_signs():
     split = _even_odd_split(rfa.GAFTable(k, A_n, 1.0), rfa.GAFTable(k, A_m, 1.0))
     np.testing.assert_allclose(_as_seen(split["re"].A, "re", 1) + _as_seen(split["im"].A, "im", 1), A_n)
     np.testing.assert_allclose(_as_seen(split["re"].A, "re", -1) + _as_seen(split["im"].A, "im", -1), A_m.conj())
+
+
+@pytest.mark.slow
+def test_study_estimates_bracket_the_errors_of_the_section_and_the_goland_wing():
+    """studies/pk_interpolation.py on its two real-mode cases (both spacings, 6-24 k): every table brackets."""
+    path = Path(__file__).resolve().parents[1] / "studies" / "pk_interpolation.py"
+    spec = importlib.util.spec_from_file_location("pk_interpolation_study", path)
+    study = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(study)
+    rows = study.run(["section", "goland"], [6, 8, 12, 16, 24])
+    rational = [r for r in rows if r["method"] == "rational"]
+    assert len(rational) == 20 and all(r["brackets"] for r in rational), [
+        (r["case"], r["spacing"], r["n_k"], r["ratio"]) for r in rational if not r["brackets"]]
+    assert max(max(abs(r["dV"]), abs(r["dw"])) for r in rational if r["n_k"] >= 12) < 1e-5
