@@ -96,11 +96,12 @@ def select(ref, pred, vecs, vals, scale, valid=None):
     return idx, cost[np.arange(cost.shape[0]), idx]
 
 
-def assign(ref, pred, vecs, vals, scale):
+def assign(ref, pred, vecs, vals, scale, valid=None):
     """One-to-one assignment of candidates to branches (Hungarian algorithm).
 
-    Used where all eigenvalues come from one solve (state-space eigenvalues), so that
-    no two branches take the same root.
+    Used where all eigenvalues come from one solve (state-space eigenvalues, the start of
+    the p-k rigid-body branches), so that no two branches take the same root. Parameters
+    as in :func:`select`; an excluded candidate is taken only if nothing else is left.
 
     Returns
     -------
@@ -109,6 +110,8 @@ def assign(ref, pred, vecs, vals, scale):
     cost : ndarray, shape (nb,)
     """
     cost = candidate_cost(ref, pred, vecs, vals, scale)
+    if valid is not None:
+        cost = np.where(valid, cost, cost + 1e6)
     rows, cols = linear_sum_assignment(cost)
     index = np.empty(ref.shape[0], dtype=int)
     index[rows] = cols

@@ -189,3 +189,28 @@ def test_rigid_plunge_is_a_zero_root_on_a_table_from_k_0001(nastran_like):
     assert res.real_branches[j] and np.all(np.abs(p) < 1e-4 * scale) and np.all(p.real <= 0.0)
     np.testing.assert_array_equal(ref.eigenvalues[:, j], 0.0)
     assert res.flutter_point()[0] == pytest.approx(ref.flutter_point()[0], rel=1e-7)
+
+
+@pytest.mark.parametrize("mach", [0.0, 0.5])
+def test_rigid_plunge_and_pitch_follow_the_zero_root_and_the_short_period(nastran_like, mach):
+    """Both rigid branches start at p = 0 in vacuo. The plunge follows the zero root; the pitch must follow
+    the short period (not a second near-zero root, nor the plunge's root): its p-k root is checked against
+    the DLM evaluated at the root's own reduced frequency, a k that is not in the table."""
+    w = nastran_like
+    s, c = w.system, w.reference_length
+    V = np.linspace(120.0, 220.0, 6)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)  # no branch collapsing on another, none unconverged
+        warnings.filterwarnings("ignore", "p-k: .* outside the table", RuntimeWarning)  # the zero root, k < 0.001
+        res = flutter.pk(s, w.gaf(mach=mach), V)
+    labels = list(res.labels)
+    plunge, pitch = res.eigenvalues[:, labels.index("mode 1 (plunge)")], res.eigenvalues[:, labels.index("mode 2 (pitch)")]
+    assert np.all(np.abs(plunge) * c / V < 1e-4)
+    assert np.all(np.abs(pitch) * c / V > 0.02) and np.all(pitch.real < 0)  # a damped short period
+    p = pitch[0]
+    assert p.imag > 0.1 * abs(p)  # oscillating at the first speed: the p-k equation at its own k
+    k = p.imag * c / V[0]
+    A = w.gaf(np.array([k]), mach=mach).A[0]
+    m, q, Minv = s.n_modes, s.dynamic_pressure(V[0]), np.linalg.inv(s.M)
+    H = np.block([[np.zeros((m, m)), np.eye(m)], [-Minv @ (s.K + q * A.real), -Minv @ (q * c / V[0] * A.imag / k)]])
+    assert np.abs(np.linalg.eigvals(H) - p).min() < 1e-4 * abs(p)
