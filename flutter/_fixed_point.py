@@ -33,7 +33,8 @@ from ._augmented import augmented_system, check_model
 from ._continuation import Refiner, Roots, flag_duplicates, sweep
 from ._pk import LOCAL_MIN_SIZE, _matvec, _solve
 from ._results import FlutterResult
-from ._tracking import check_velocities, direction_mask, select, travelling_directions, unit_columns, vacuum_branches
+from ._tracking import (ZERO_K, check_velocities, direction_mask, select, start_rigid_branches, travelling_directions,
+                        unit_columns, vacuum_branches)
 
 __all__ = ["fixed_point"]
 
@@ -115,8 +116,23 @@ class _FixedPointProblem:
 
     # ------------------------------------------------------------ speed-problem protocol
     def start(self, V0):
-        x2 = unit_columns(np.concatenate([self.q0, self.p0[None, :] * self.q0], axis=0), axis=0).T
-        return self.p0.copy(), np.concatenate([x2, np.zeros((x2.shape[0], 2 * self.m), complex)], axis=1)
+        r"""In-vacuo roots and vectors; the rigid-body branches start on quasi-steady roots at V0.
+
+        The quasi-steady H is Eq. 50 with G(p) replaced by its tangent at p = 0,
+        :math:`G(p) \approx p\,G'(0) = -p\,D_aR_a^{-1}E` (the model's A(0) and A'(0), as in
+        p-k's H(0)); the exact eigenvalues would also hold the lag states' roots, which compete
+        for the rigid branches. See :func:`flutter._tracking.start_rigid_branches`.
+        """
+        p, q, m = self.p0, self.q0, self.m
+        x2 = unit_columns(np.concatenate([q, p[None, :] * q], axis=0), axis=0).T
+        if (p == 0).any():
+            M_star, _, _, lag, B0, B1 = self._at(V0)[:6]
+            G1 = -(lag.DW / lag.lam[None, :]) @ lag.WE if lag.lam.size else np.zeros((m, m))
+            H = np.block([[np.zeros((m, m)), np.eye(m)], [B0, B1 - np.linalg.solve(M_star, G1)]])
+            w, X = np.linalg.eig(H)
+            p, x2 = start_rigid_branches(p, x2, self.direction, self.scale, w, unit_columns(X, axis=0),
+                                         np.abs(w) * self.system.reference_length / V0 <= ZERO_K)
+        return p.copy(), np.concatenate([x2, np.zeros((x2.shape[0], 2 * m), complex)], axis=1)
 
     def modes(self, X):
         return unit_columns(np.transpose(X[:, :, :self.m], (0, 2, 1)), axis=1)

@@ -37,8 +37,8 @@ a root with :math:`|\operatorname{Im}p| \le` ``REAL_RTOL`` s (s the largest in-v
 frequency) is solved with the aerodynamics at k = 0 and reported with k = 0, as Nastran's
 PK does (KFREQ 0). It counts as inside the table when the table reaches k = 0 within its
 first interval (:math:`k_1 \le k_2 - k_1`). Rigid-body branches start from the quasi-steady
-roots at the first speed, one per root (see ``_DoubleScanning.start``): the plunge on the zero
-root, the pitch on the short period.
+roots at the first speed, one per root (:func:`flutter._tracking.start_rigid_branches`): the
+plunge on the zero root, the pitch on the short period.
 
 The speed continuation (predictions, strided sweep, jumps) is :mod:`flutter._continuation`.
 """
@@ -55,14 +55,13 @@ from rfa import GAFTable
 from ._continuation import Refiner, flag_duplicates, sweep
 from ._interpolation_error import INTERPOLATIONS, interpolation_errors, interpolation_info
 from ._results import REAL_RTOL, FlutterResult, NoDataError
-from ._tracking import assign, check_velocities, direction_mask, select, unit_columns, vacuum_branches
+from ._tracking import (ZERO_K, check_velocities, direction_mask, select, start_rigid_branches, unit_columns,
+                        vacuum_branches)
 
 __all__ = ["pk"]
 
 log = logging.getLogger("flutter.pk")
 
-#: roots with |p| c / V below this reduced value are zero roots when the rigid-body branches start
-ZERO_K = 1e-3
 #: state size 2m from which roots are followed by Newton steps, not full eigen-decompositions
 LOCAL_MIN_SIZE = 16
 #: Newton steps per root before the full method takes over
@@ -159,34 +158,19 @@ class _DoubleScanning:
 
     # ------------------------------------------------------------ speed-problem protocol
     def start(self, V0):
-        r"""In-vacuo roots and vectors, the rigid-body branches' from the quasi-steady problem at V0.
+        """In-vacuo roots and vectors; the rigid-body branches start on the roots of H(0) at V0.
 
-        A rigid-body mode (K q = 0) starts at p = 0 with no velocity part in its vector: every
-        rigid branch would then pick the same root near 0 (the free structure's zero root),
-        although the aerodynamics split them at once (the short period of plunge and pitch).
-        Their starts are the eigenvalues of H(0) at the first speed (Eq. 45 with k = 0, the
-        quasi-steady flutter equation), assigned one to one to all branches (Hungarian
-        algorithm on the tracking cost), so that no two branches start on the same root. The
-        zero roots (a rigid plunge has a double one: constant height, and constant climb at the
-        pitch angle) count as one candidate: roots with :math:`|p|c/V_0 \le` ``ZERO_K`` are zero
-        for any table, their spread being the noise of A(0) (about :math:`c\sqrt{\rho\epsilon/2}`
-        for an error :math:`\epsilon` of A'(0)); otherwise two zero roots would take two rigid
-        branches and leave the short period to none.
+        H(0) is Eq. 45 at k = 0, the quasi-steady flutter equation; see
+        :func:`flutter._tracking.start_rigid_branches`.
         """
-        p, q = self.p0.copy(), self.q0
+        p, q = self.p0, self.q0
         x2 = unit_columns(np.concatenate([q, p[None, :] * q], axis=0), axis=0).T
-        rigid = np.flatnonzero(p == 0)
-        if rigid.size:
-            Kk, Ck = self.matrices(np.array([float(V0)]), np.zeros(1))
-            w, X = np.linalg.eig(self.companion(Kk, Ck)[0])
-            X = unit_columns(X, axis=0)
-            valid = direction_mask(np.broadcast_to(w, (p.size, w.size)), self.direction)
-            zero = np.flatnonzero(np.abs(w) * self.c / V0 <= ZERO_K)
-            valid[:, zero[np.argsort(np.abs(w[zero]))[1:]]] = False  # one zero root: the smallest
-            idx, _ = assign(x2, p, X, w, self.scale, valid)
-            p[rigid], x2[rigid] = w[idx[rigid]], X[:, idx[rigid]].T
-            log.debug("rigid-body branches %s start at %s (quasi-steady, V = %g)", rigid.tolist(), p[rigid], V0)
-        return p, np.concatenate([x2, np.zeros((x2.shape[0], 4 * self.m), complex)], axis=1)
+        if (p == 0).any():
+            w, X = np.linalg.eig(self.companion(*self.matrices(np.array([float(V0)]), np.zeros(1)))[0])
+            p, x2 = start_rigid_branches(p, x2, self.direction, self.scale, w, unit_columns(X, axis=0),
+                                         np.abs(w) * self.c / V0 <= ZERO_K)
+            log.debug("rigid-body branches start at %s (quasi-steady, V = %g)", p[self.p0 == 0], V0)
+        return p.copy(), np.concatenate([x2, np.zeros((x2.shape[0], 4 * self.m), complex)], axis=1)
 
     def modes(self, X):
         return unit_columns(np.transpose(X[:, :, :self.m], (0, 2, 1)), axis=1)

@@ -23,10 +23,12 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 __all__ = ["unit_columns", "candidate_cost", "select", "assign", "direction_mask", "check_velocities",
-           "vacuum_branches"]
+           "vacuum_branches", "start_rigid_branches", "ZERO_K"]
 
 #: weight w of the eigenvalue distance in the tracking cost
 DISTANCE_WEIGHT = 0.5
+#: roots with |p| c / V below this reduced value are zero roots where the rigid-body branches start
+ZERO_K = 1e-3
 
 
 def unit_columns(X, axis=-2):
@@ -191,3 +193,50 @@ def vacuum_branches(system, both_directions):
         q0 = np.concatenate([q0, q0], axis=1)
         labels += [f"{name} (-n)" for name in names]
     return direction, p0, unit_columns(q0, axis=0), tuple(labels)
+
+
+def start_rigid_branches(p0, x0, direction, scale, vals, vecs, zero):
+    r"""Starts of the rigid-body branches (in-vacuo p = 0) on distinct roots of the first speed.
+
+    A rigid-body mode (K q = 0) starts at p = 0 with no velocity part in its vector, which
+    says nothing about the roots the aerodynamics give it at once (plunge and pitch: the zero
+    root and the short period, the latter with a vector that is mostly plunge velocity in
+    modal units): each rigid branch would pick the root nearest to 0. Here the candidates
+    are the roots of the first speed (the solver's own problem there, quasi-steady), assigned
+    one to one to all branches (:func:`assign`), and the rigid branches start on theirs. The
+    zero roots (a plunge has a double one: constant height, and a constant climb at the pitch
+    angle) count as one candidate, the smallest: their spread is the noise of A(0)
+    (:math:`|p| \approx V\sqrt{\rho\epsilon/2}` for an error :math:`\epsilon` of A'(0)), and
+    two of them would leave the short period to no branch.
+
+    Parameters
+    ----------
+    p0 : ndarray, shape (n,), complex
+        In-vacuo starts; the rigid-body branches have p0 == 0.
+    x0 : ndarray, shape (n, d)
+        Unit reference vectors of the branches.
+    direction : ndarray of int, shape (n,)
+    scale : float
+        Frequency scale of the tracking cost.
+    vals : ndarray, shape (nc,), complex
+        Candidate roots at the first speed.
+    vecs : ndarray, shape (d, nc)
+        Their unit vectors (columns), in the space of ``x0``.
+    zero : ndarray of bool, shape (nc,)
+        The candidates that are zero roots (:math:`|p|c/V \le` ``ZERO_K``).
+
+    Returns
+    -------
+    p, x : ndarray, shapes (n,), (n, d)
+        ``p0`` and ``x0`` with the rigid-body branches' entries replaced.
+    """
+    p, x = p0.copy(), x0.copy()
+    rigid = np.flatnonzero(p0 == 0)
+    if rigid.size == 0:
+        return p, x
+    valid = direction_mask(np.broadcast_to(vals, (p0.size, vals.size)), direction)
+    zero = np.flatnonzero(zero)
+    valid[:, zero[np.argsort(np.abs(vals[zero]))[1:]]] = False
+    idx, _ = assign(x0, p0, vecs, vals, scale, valid)
+    p[rigid], x[rigid] = vals[idx[rigid]], vecs[:, idx[rigid]].T
+    return p, x
