@@ -46,6 +46,29 @@ def nastran_like():
     return nastran_like_wing()
 
 
+@pytest.fixture(scope="session")
+def free_section():
+    """A free-flying typical section (K = 0: rigid plunge and pitch; a = -0.8, x_theta = 0.1, so the
+    centre of gravity lies ahead of the aerodynamic centre and the short period is stable), its pitch
+    coordinate in other units (theta = 0.01 theta': the short period's vector is then mostly plunge,
+    as on a wing in modal units), and 8 structural modes without aerodynamic coupling (2m = 20, the
+    solvers' local Newton path). Returns (system, table, the same without the change of units)."""
+    import flutter
+    from scipy.linalg import block_diag
+    from flutter.cases import typical_section
+
+    case = typical_section(a=-0.8, x_theta=0.1)
+    s0, tab0 = case.system, case.gaf(np.linspace(0.0, 2.0, 41))
+    T, n = np.diag([1.0, 0.01]), 8
+    K = block_diag(np.zeros((2, 2)), np.diag((3.0 * np.arange(1, n + 1)) ** 2))
+    system = flutter.AeroelasticSystem(K, block_diag(T @ s0.M @ T, np.eye(n)), reference_length=s0.reference_length,
+                                       density=s0.density)
+    A = np.zeros((tab0.n_k, n + 2, n + 2), complex)
+    A[:, :2, :2] = T @ tab0.A @ T
+    plain = flutter.AeroelasticSystem(np.zeros((2, 2)), s0.M, reference_length=s0.reference_length, density=s0.density)
+    return system, rfa.GAFTable(tab0.k, A, reference_length=tab0.reference_length), (plain, tab0)
+
+
 @pytest.fixture(autouse=True, scope="session")
 def _flutter_analysis_for_rfa():
     """rfa.fit_for_flutter finds flutter's analysis through the entry point of pyproject.toml once the

@@ -105,3 +105,18 @@ def test_bad_input(roger_lstsq):
     model.R[0, 0] = 0.3  # corrupt a pole after construction
     with pytest.raises(ValueError, match="unstable"):
         flutter.fixed_point(case.system, model, [1.0])
+
+
+def test_rigid_branches_follow_distinct_exact_roots(free_section):
+    """The free section's plunge and pitch (both p = 0 in vacuo) on a fitted model: each branch is an exact
+    root of the augmented state space (Eq. 56) and the pitch is the short period, not the plunge's zero root."""
+    system, table, _ = free_section
+    model = rfa.fit_minimum_state(table, 4)
+    V = np.linspace(0.5, 2.0, 7)
+    res = flutter.fixed_point(system, model, V)
+    assert res.converged[:, :2].all()
+    for i, v in enumerate(V):
+        exact = np.linalg.eigvals(flutter.augmented_system(system, model, v).first_order())
+        for j in (0, 1):
+            assert np.abs(exact - res.eigenvalues[i, j]).min() <= 1e-8 * max(abs(res.eigenvalues[i, j]), 1.0)
+    assert np.all(np.abs(res.eigenvalues[:, 0]) < 1e-8) and np.all(np.abs(res.eigenvalues[:, 1]) > 0.1)

@@ -205,3 +205,28 @@ def test_no_flutter_point_from_roots_outside_the_table():
         i = int(np.searchsorted(res.velocity, point.velocity))
         assert res.ok[i - 1:i + 1, point.branch].all()
     assert res.flutter_point() is None
+
+
+def test_rigid_branches_start_on_the_zero_root_and_the_short_period(free_section):
+    """Free plunge and pitch both start at p = 0: the plunge must take the zero root and the pitch the short
+    period, also when the short period's vector is mostly plunge (pitch in other units) and 2m >= 16 (the
+    local Newton path). References: the same section in its own units with only its two modes (eigenvalues
+    do not depend on units), and the p-k equation at the root's own k with Theodorsen's function there."""
+    import warnings
+
+    system, table, (plain, table0) = free_section
+    V = np.linspace(0.5, 2.0, 7)
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", "p-k: .* outside the table", RuntimeWarning)  # uncoupled modes, k > 2
+        res = flutter.pk(system, table, V)
+    ref = flutter.pk(plain, table0, V)
+    assert res.converged[:, :2].all() and ref.converged.all()
+    np.testing.assert_allclose(res.eigenvalues[:, :2], ref.eigenvalues, rtol=1e-7, atol=1e-12)
+    plunge, pitch = ref.eigenvalues[:, 0], ref.eigenvalues[:, 1]
+    assert np.all(plunge == 0) and np.all(pitch.real < 0) and np.all(pitch.imag > 0.1)
+    case, s0 = typical_section(a=-0.8, x_theta=0.1), plain
+    p, c = pitch[0], s0.reference_length
+    k = p.imag * c / V[0]
+    A, q = case.gaf([k]).A[0], s0.dynamic_pressure(V[0])
+    T = p**2 * s0.M + q * A.real + p * q * c / V[0] * A.imag / k
+    assert np.linalg.svd(T, compute_uv=False)[-1] < 1e-6 * np.linalg.norm(T)
