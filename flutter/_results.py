@@ -63,6 +63,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import brentq, minimize_scalar
 
+from ._tracking import ZERO_K
+
 __all__ = ["FlutterResult", "FlutterPoint", "Hump", "NoDataError", "flutter_summary", "REAL_RTOL", "NEUTRAL_RTOL",
            "DictMixin"]
 
@@ -359,6 +361,33 @@ class FlutterResult:
         self._cache[key] = tuple(found)
         return found
 
+    def unstable_from_start(self):
+        """Branches already unstable at their first valid speed, which no crossing can show.
+
+        A crossing needs a stable root before an unstable one: a branch unstable from the
+        start of the sweep (a speed range that begins above the flutter speed, or a rational
+        model with a spurious unstable root) has none, and :meth:`flutter_point` does not see
+        it; :meth:`summary` lists these. Not counted: neutral roots, and zero roots
+        (:math:`|p|c/V \\le` ``ZERO_K``: a free structure's, unstable only by the noise of A(0)).
+
+        Returns
+        -------
+        list of (int, str, float, complex)
+            (branch, label, first valid speed, root there), in branch order.
+        """
+        c = self.info.get("reference_length")
+        out = []
+        for j in np.flatnonzero(~self.neutral):
+            valid = np.flatnonzero(self.ok[:, j])
+            if valid.size == 0:
+                continue
+            i = int(valid[0])
+            p = complex(self.eigenvalues[i, j])
+            zero = c is not None and abs(p) * c / self.velocity[i] <= ZERO_K
+            if p.real > NEUTRAL_RTOL * self.frequency_scale and not zero:
+                out.append((int(j), self.labels[j], float(self.velocity[i]), p))
+        return out
+
     def flutter_point(self, *, branch=None, refine=True):
         """(V_f, omega_f) of the lowest speed where a branch becomes unstable, or None.
 
@@ -576,6 +605,15 @@ class FlutterResult:
             how = "root finding on the solver" if c.refined else "interpolated"
             lines.append(f"{'flutter onset' if c.onset else 'recovery'}: V = {c.velocity:.6g}, "
                          f"f = {c.frequency * fs:.6g} {frequency_unit}, {c.label} ({how})")
+        for j, label, v, p in self.unstable_from_start():
+            lines.append(f"unstable from the first valid speed: {label} at V = {v:.6g} (p = {p.real:.4g} "
+                         f"{'+' if p.imag >= 0 else '-'} {abs(p.imag):.4g}i rad/s): no crossing, no flutter point for it")
+        hidden = self.info.get("unstable_outside_branches")
+        if hidden:
+            v, re, im, count = hidden
+            lines.append(f"unstable roots outside the branches at {count} speed(s) (the lag states' or a split pair's "
+                         f"second real root): first at V = {v:.6g}, p = {re:.4g} {'+' if im >= 0 else '-'} "
+                         f"{abs(im):.4g}i rad/s")
         for h in self.humps():
             lines.append(f"hump: {h.label}, smallest a = {h.damping:.4g} (g = {-2 * h.damping:.4g}) at "
                          f"V = {h.velocity:.6g}, f = {h.frequency * fs:.6g} {frequency_unit}")

@@ -230,3 +230,15 @@ def test_rigid_branches_start_on_the_zero_root_and_the_short_period(free_section
     A, q = case.gaf([k]).A[0], s0.dynamic_pressure(V[0])
     T = p**2 * s0.M + q * A.real + p * q * c / V[0] * A.imag / k
     assert np.linalg.svd(T, compute_uv=False)[-1] < 1e-6 * np.linalg.norm(T)
+
+
+def test_a_branch_unstable_from_the_first_speed_is_reported_not_hidden():
+    """Speeds that begin above the flutter speed (2.1839): no crossing, so no flutter point, but the summary
+    and unstable_from_start name the branch."""
+    case = typical_section()
+    res = flutter.pk(case.system, case.gaf(K_GRID), np.linspace(2.3, 2.6, 7))
+    assert res.flutter_point() is None
+    [(j, label, v, p)] = res.unstable_from_start()
+    assert v == 2.3 and p.real > 0 and p == res.eigenvalues[0, j]
+    assert f"unstable from the first valid speed: {label} at V = 2.3" in res.summary()
+    assert flutter.pk(case.system, case.gaf(K_GRID), np.linspace(1.5, 2.6, 12)).unstable_from_start() == []

@@ -206,6 +206,7 @@ def test_rigid_plunge_and_pitch_follow_the_zero_root_and_the_short_period(nastra
     labels = list(res.labels)
     plunge, pitch = res.eigenvalues[:, labels.index("mode 1 (plunge)")], res.eigenvalues[:, labels.index("mode 2 (pitch)")]
     assert np.all(np.abs(plunge) * c / V < 1e-4)
+    assert res.unstable_from_start() == []  # the plunge's zero root (Re p up to +0.004 at Mach 0.5) is noise
     assert np.all(np.abs(pitch) * c / V > 0.02) and np.all(pitch.real < 0)  # a damped short period
     p = pitch[0]
     assert p.imag > 0.1 * abs(p)  # oscillating at the first speed: the p-k equation at its own k

@@ -50,9 +50,14 @@ def test_divergence_of_a_model_with_the_exact_steady_matrix():
     model = rfa.MinimumStateModel(A0, np.eye(2), np.zeros((2, 2)), D=0.1 * rng.normal(size=(2, 2)),
                                   poles=[-0.3, -1.0], E=rng.normal(size=(2, 2)), reference_length=1.0)
     V = np.linspace(2.5, 3.1, 13)
-    res = flutter.state_space_eigen(case.system, model, V)
+    # the divergent real root is the second root of a split pair: no branch shows it, a warning and the summary do
+    with pytest.warns(RuntimeWarning, match="unstable roots that no aeroelastic branch shows"):
+        res = flutter.state_space_eigen(case.system, model, V)
     Vd = res.divergence_point()
     assert abs(Vd - np.sqrt(0.24 * 20 / (1 - 0.4))) < 1e-10
+    first, count = res.info["unstable_outside_branches"][0], res.info["unstable_outside_branches"][3]
+    assert first == V[V > Vd][0] and count == (V > Vd).sum()
+    assert "unstable roots outside the branches at 6 speed(s)" in res.summary()
     # a real root of the full spectrum crosses zero between the speeds around V_d
     spectrum = res.spectrum
     assert spectrum.shape == (13, 6)
