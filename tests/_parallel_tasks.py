@@ -128,6 +128,10 @@ def main(argv):
 
 
 if __name__ == "__main__":
+    import faulthandler
+    import signal
+
+    faulthandler.register(signal.SIGUSR1, all_threads=True)  # a test that finds the study hanging asks where
     from flutter.cli import run_interruptible
 
     sys.exit(run_interruptible("_parallel_tasks.py", main, sys.argv[1:]))

@@ -199,6 +199,13 @@ def _interrupt(proc, to):
         proc.send_signal(signal.SIGINT)
     try:
         _, err = proc.communicate(timeout=60)
+    except subprocess.TimeoutExpired:  # seen once in a full suite at load 9: say where it hangs
+        proc.send_signal(signal.SIGUSR1)  # faulthandler's tracebacks of all the study's threads (stderr)
+        time.sleep(2.0)
+        os.killpg(proc.pid, signal.SIGKILL)
+        _, err = proc.communicate()
+        raise AssertionError("the study did not end within 60 s of Ctrl-C; its threads then:\n"
+                             + err.decode(errors="replace")[-8000:]) from None
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
