@@ -44,6 +44,8 @@ from numbers import Integral
 
 import numpy as np
 
+from rfa.checks import integer
+
 from ._results import DictMixin
 
 __all__ = ["IdentificationResult", "identify"]
@@ -294,10 +296,10 @@ def identify(t, signal, n_modes, *, method="pencil", order=None, pencil=None):
         raise ValueError(f"n_modes must be >= 1, got {n_modes!r}")
     if method not in ("pencil", "fourier"):
         raise ValueError(f"method must be 'pencil' or 'fourier', got {method!r}")
-    if order is not None and (isinstance(order, bool) or not isinstance(order, Integral) or order < 1):
-        raise ValueError(f"order must be a positive integer, got {order!r}")
-    if pencil is not None and (isinstance(pencil, bool) or not isinstance(pencil, Integral) or pencil < 2):
-        raise ValueError(f"pencil must be an integer >= 2, got {pencil!r}")
+    if order is not None:
+        integer("order", order)
+    if pencil is not None:
+        integer("pencil", pencil, 2)
     real = not np.iscomplexobj(y) or not np.any(y.imag)
     if real:
         y = y.real.astype(float)

@@ -58,12 +58,11 @@ from __future__ import annotations
 
 import logging
 from dataclasses import dataclass, field
-from numbers import Integral
 
 import numpy as np
 import scipy.linalg as sla
 
-from rfa.checks import positive
+from rfa.checks import integer, positive
 
 from ._augmented import augmented_system
 from ._results import DictMixin
@@ -285,14 +284,12 @@ def newmark(system, model, V, dt, n_steps, *, q0=None, v0=None, z0=None, force=N
     ((61, 1), 1.0)
     """
     dt = positive("dt", dt)
-    if isinstance(n_steps, bool) or not isinstance(n_steps, Integral) or n_steps < 1:
-        raise ValueError(f"n_steps must be an integer >= 1, got {n_steps!r}")
+    integer("n_steps", n_steps)
     n_steps = int(n_steps)
     beta = positive("beta", beta)
     gamma = positive("gamma", gamma)
     tol = positive("tol", tol)
-    if isinstance(max_iter, bool) or not isinstance(max_iter, Integral) or max_iter < 1:
-        raise ValueError(f"max_iter must be an integer >= 1, got {max_iter!r}")
+    integer("max_iter", max_iter)
     if nonlinear is not None and not callable(nonlinear):
         raise ValueError(f"nonlinear must be a callable nonlinear(q, qdot), got {type(nonlinear).__name__}")
 

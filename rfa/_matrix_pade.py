@@ -40,6 +40,7 @@ import warnings
 
 import numpy as np
 
+from .checks import integer
 from ._fitdata import FitData, check_pole_bounds
 from ._minimum_state import _useful_range
 from ._model import RationalModel
@@ -129,8 +130,7 @@ def fit_matrix_pade(table, n_states, *, lags_per_column=None, pole_bounds=None, 
     >>> [np.round(b, 4).tolist() for b in model.fit_info["lags"]], model.n_states
     ([[0.3], [1.2]], 2)
     """
-    if isinstance(n_states, bool) or not isinstance(n_states, (int, np.integer)) or n_states < 1:
-        raise ValueError(f"n_states must be an integer >= 1, got {n_states!r}")
+    integer("n_states", n_states)
     data = FitData(table, weights=weights, match_steady=match_steady, complex_coefficients=complex_coefficients,
                    backward_table=backward_table)
     if not np.any(data.k > 0):

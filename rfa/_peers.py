@@ -46,6 +46,7 @@ import warnings
 
 import numpy as np
 
+from .checks import integer
 from ._fitdata import FitData, check_pole_bounds
 from ._model import RationalModel
 from ._realization import minimal_realization
@@ -66,12 +67,6 @@ def has_aaa():
     import scipy.interpolate
 
     return hasattr(scipy.interpolate, "AAA")
-
-
-def _check_size(name, value):
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-        raise ValueError(f"{name} must be an integer >= 1, got {value!r}")
-    return int(value)
 
 
 def _model(data, poly, poles, residues, rank_tol, info):
@@ -132,7 +127,7 @@ def fit_vector_fitting(table, n_poles, *, complex_pairs=0, rank_tol=1e-8, max_it
     import skrf
     from skrf.vectorFitting import VectorFitting
 
-    n_poles = _check_size("n_poles", n_poles)
+    n_poles = integer("n_poles", n_poles)
     if isinstance(complex_pairs, bool) or not isinstance(complex_pairs, (int, np.integer)) or \
             not 0 <= 2 * complex_pairs <= n_poles:
         raise ValueError(f"complex_pairs must be an integer with 0 <= 2 complex_pairs <= n_poles, got {complex_pairs!r}")
@@ -268,7 +263,7 @@ def fit_aaa(table, n_poles, *, rank_tol=1e-8, seed=0, pole_bounds=None, weights=
         raise ValueError("AAA needs scipy >= 1.15 (scipy.interpolate.AAA)")
     from scipy.interpolate import AAA
 
-    n_poles = _check_size("n_poles", n_poles)
+    n_poles = integer("n_poles", n_poles)
     data = FitData(table, weights=weights, match_steady=match_steady, backward_table=backward_table)
     rng = np.random.default_rng(seed)
     m = data.m

@@ -14,6 +14,7 @@ import warnings
 import numpy as np
 from scipy.optimize import minimize
 
+from .checks import integer
 from ._fitdata import FitData, check_pole_bounds, lstsq
 from ._minimum_state import _useful_range
 from ._roger import fit_roger
@@ -209,8 +210,7 @@ def fit_roger_optimized(table, n_lags, *, previous=None, pole_bounds=None, weigh
     >>> round(float(rfa.fit(tab, "roger", 1).lags[0]), 4)
     0.4
     """
-    if isinstance(n_lags, bool) or not isinstance(n_lags, (int, np.integer)) or n_lags < 1:
-        raise ValueError(f"n_lags must be an integer >= 1, got {n_lags!r}")
+    integer("n_lags", n_lags)
     data = FitData(table, weights=weights, match_steady=match_steady, complex_coefficients=complex_coefficients,
                    backward_table=backward_table)
     bounds = check_pole_bounds(pole_bounds, data)

@@ -56,7 +56,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 
-from rfa.checks import positive
+from rfa.checks import integer, positive
 
 from ..cyclic import CyclicSector
 
@@ -370,11 +370,9 @@ def bladed_disk(n_sectors=22, *, rpm=4500.0, n_strips=10, n_rings=3, hub_radius=
     >>> h.shape
     (10, 3)
     """
-    if isinstance(n_sectors, bool) or not isinstance(n_sectors, (int, np.integer)) or n_sectors < 2:
-        raise ValueError(f"n_sectors must be an integer >= 2, got {n_sectors!r}")
-    for name, value, low in (("n_strips", n_strips, 2), ("n_rings", n_rings, 1)):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-            raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+    integer("n_sectors", n_sectors, 2)
+    integer("n_strips", n_strips, 2)
+    integer("n_rings", n_rings, 1)
     rpm = float(rpm)
     if not (np.isfinite(rpm) and rpm >= 0):
         raise ValueError(f"rpm must be a finite number >= 0, got {rpm!r}")

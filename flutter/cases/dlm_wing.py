@@ -65,7 +65,7 @@ import numpy as np
 from scipy.linalg import eigh
 
 from rfa import GAFTable
-from rfa.checks import positive
+from rfa.checks import integer, positive
 
 from .._system import AeroelasticSystem
 from ..aero.dlm import DoubletLattice, planform
@@ -80,12 +80,6 @@ NASTRAN_K = np.array([0.001, 0.01, 0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.65, 0.8, 1.0
 DEFAULT_K = np.array([0.0, 0.01, 0.03, 0.06, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.65, 0.8, 1.0, 1.3, 1.6, 2.0, 3.0])
 
 _NQ = 96  # Gauss points along the span for the Ritz integrals
-
-
-def _integer(name, value, low):
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-        raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
-    return int(value)
 
 
 class DLMWing:
@@ -129,9 +123,9 @@ class DLMWing:
         for name, value in (("elastic_axis", elastic_axis), ("mass_axis", mass_axis), ("fuselage_x", fuselage_x)):
             if not np.isfinite(value):
                 raise ValueError(f"{name} must be a finite chord fraction, got {value!r}")
-        n_ritz = _integer("n_ritz", n_ritz, 2)
-        n_modes = _integer("n_modes", n_modes, 1)
-        n_inplane = _integer("n_inplane", n_inplane, 0)
+        n_ritz = integer("n_ritz", n_ritz, 2)
+        n_modes = integer("n_modes", n_modes, 1)
+        n_inplane = integer("n_inplane", n_inplane, 0)
         if n_modes > 2 * n_ritz:
             raise ValueError(f"n_modes = {n_modes} exceeds the 2 * n_ritz = {2 * n_ritz} Ritz functions")
         x_ea, d = elastic_axis * c, (mass_axis - elastic_axis) * c

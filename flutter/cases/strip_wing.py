@@ -35,6 +35,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from rfa import GAFTable
+from rfa.checks import integer
 
 from .._system import AeroelasticSystem
 from ..aero.theodorsen import section_matrix, theodorsen
@@ -98,8 +99,7 @@ class StripWing:
             if not np.isfinite(value):
                 raise ValueError(f"{name} must be finite, got {value!r}")
         for name, value, low in (("n_bending", n_bending, 0), ("n_torsion", n_torsion, 0), ("n_strips", n_strips, 8)):
-            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < low:
-                raise ValueError(f"{name} must be an integer >= {low}, got {value!r}")
+            integer(name, value, low)
         if n_bending + n_torsion == 0:
             raise ValueError("n_bending + n_torsion must be >= 1")
         b, L = float(semichord), float(semi_span)

@@ -29,6 +29,8 @@ import numbers
 import numpy as np
 import scipy.sparse as sp
 
+from rfa.checks import integer
+
 from .._system import AeroelasticSystem
 from ._eigen import check_symmetric, frequencies, lowest_modes
 
@@ -160,8 +162,7 @@ class CyclicSector:
             if err > 1e-9 * max(scale, np.finfo(float).tiny):
                 raise ValueError(f"gyroscopic must be skew-symmetric: largest G + G^T entry {err:.3g} "
                                  f"against largest entry {scale:.3g}")
-        if isinstance(n_sectors, bool) or not isinstance(n_sectors, numbers.Integral) or n_sectors < 1:
-            raise ValueError(f"n_sectors must be an integer >= 1, got {n_sectors!r}")
+        integer("n_sectors", n_sectors)
         self.n_sectors = int(n_sectors)
         self.left = _indices("left", left, d)
         self.right = _indices("right", right, d)

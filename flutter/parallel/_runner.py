@@ -22,6 +22,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from rfa.checks import integer
 from rfa.io import atomic_write
 
 from . import _store
@@ -417,8 +418,7 @@ def run_tasks(func, tasks, out_dir, *, shared=None, scheduler=None, n_workers=No
     if not isinstance(shared, Mapping) or not all(isinstance(n, str) for n in shared):
         raise ValueError(f"shared must be a dict of keyword arguments (str -> value), got {type(shared).__name__}")
     shared = dict(shared)
-    if isinstance(retries, bool) or not isinstance(retries, int) or retries < 0:
-        raise ValueError(f"retries must be an integer >= 0, got {retries!r}")
+    integer("retries", retries, 0)
     if n_workers is not None:
         if isinstance(n_workers, bool) or not isinstance(n_workers, int) or n_workers < 1:
             raise ValueError(f"n_workers must be a positive integer, got {n_workers!r}")
