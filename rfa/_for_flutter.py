@@ -48,7 +48,13 @@ roots say, and checks the result on the roots:
    the square of the excess (iteratively reweighted least squares); a state is added when
    reweighting cannot help (those roots already dominate the weighted cost) or no longer
    halves the fit-caused deviation; the loop stops as *reference limited* when no failing
-   root can be fixed by the fit, i.e. the deviations left are p-k's own.
+   root can be fixed by the fit, i.e. the deviations left are p-k's own. Each fit starts from
+   the poles of the one before (a reweighted fit from its own size's, a new size from the
+   smaller one's with the new poles in the widest gaps, :func:`_warm_poles`): on the DLM wing
+   at Mach 0 the log-spaced start alone lets the weights push every pole beyond the data,
+   losing the slow pole near the flutter k that the smaller fits had found (4 states: weighted
+   J 6.2e-3 and damping 0.25 from it, 4.5e-3 and 0.10 from the 2-state poles). The NLS
+   stops once its cost stops changing (:func:`_loop_options`).
 
 Real tables: modes without aerodynamic coupling (rows and columns of the table that are zero
 at every k) get exactly zero rows and columns in the model (it can only lower the fit error);
@@ -543,6 +549,9 @@ class _FlutterCriterion:
             self.steady_extrapolated = True
         self.fit_table = table if k_fit.size == kt.size else GAFTable(k_fit, A_fit, table.reference_length,
                                                                       labels=table.labels, meta=table.meta)
+        #: reduced frequencies the reference roots speak for: from the lowest k of the compared roots over
+        #: ``margin`` to the fit range
+        self.band = (float(k_r.min()) / margin, float(self.fit_table.k[-1]))
         self.A0_table = (table.A[0] if table.has_steady else table.A[0].real).real
         self.sens = self._sensitivities(reference.p[lightly], k_r, V[self.rows])
         self.kernel = self._kernel(k_r)
@@ -641,7 +650,7 @@ class _FlutterCriterion:
         spurious, unverified = [], []
         real_scale = self.growth * max(self.S.omega_min, 1e-300)
         tiny = 1e-9 * max(self.S.omega_max, 1e-300)
-        k_lo, k_hi = self.k_r.min() / self.margin, self.fit_table.k[-1]
+        k_lo, k_hi = self.band
         for i, v in enumerate(self.V):
             c = cand[i][np.isfinite(cand[i]) & (cand[i].imag >= 0)]
             w = np.abs(c.imag)
@@ -827,19 +836,47 @@ def _max_abs(dev):
 
 
 # ------------------------------------------------------------------ fits and the loop
-def _fit(form, table, n, weights, options):
+def _fit(form, table, n, weights, options, start=None):
     """One weighted fit of the registered formulation ``form`` at size n.
 
-    No continuation start: the minimum-state NLS would set D, E of the n - 1 fit plus one pole
-    by ALS sweeps, which with per-element weights cost more than the whole NLS on a big table;
-    the Roger-SVD start of the current weights is as good.
+    ``start``: poles of the previous fit (the same size reweighted, or the size below), given as
+    ``initial_poles`` to the formulations that take real ones (:func:`_warm_poles`). No
+    continuation start (``initial``): the minimum-state NLS would set D, E of the n - 1 fit plus
+    one pole by ALS sweeps, which with per-element weights cost more than the whole NLS on a big
+    table.
     """
     options = dict(options)
     sweep = {name: options.pop(name) for name in ("restarts", "seed", "pole_bounds", "match_steady")
              if name in options}
     if "seed" in sweep:
         sweep["seed"] += n
+    if start is not None and form.name in _WARM_FORMS and "initial_poles" not in options:
+        options["initial_poles"] = start
     return form.fit(table, n, **form.sweep_options(weights=weights, **sweep), **options)
+
+
+#: formulations whose ``initial_poles`` are n real poles (the minimum state by NLS and by ALS)
+_WARM_FORMS = ("ms", "als")
+
+
+def _warm_poles(model, n, band):
+    r"""n real poles for the next fit: ``model``'s, with new ones where they are farthest apart.
+
+    The poles of the previous fit are kept (a reweighted fit moves them little); each new pole
+    goes to the geometric middle of the widest gap, in :math:`\ln |r|`, between the kept poles
+    and the ends of ``band`` (the reduced frequencies the reference roots speak for). None
+    when the model has complex poles or more than n.
+    """
+    poles = np.asarray(getattr(model, "poles", ()), dtype=complex)
+    if poles.size == 0 or poles.size > n or np.any(poles.imag != 0):
+        return None
+    lo, hi = band
+    mags = np.sort(np.abs(poles.real))
+    while mags.size < n:
+        pts = np.log(np.r_[lo, np.clip(mags, lo, hi), hi])
+        j = int(np.argmax(np.diff(pts)))
+        mags = np.sort(np.r_[mags, np.exp(0.5 * (pts[j] + pts[j + 1]))])
+    return -mags[::-1]
 
 
 def _rebuild(model, A0, A1, A2, D=None, E=None, lag_matrices=None):
@@ -995,9 +1032,12 @@ class _SizeResult:
         return self.best[3]
 
 
-def _fit_size(crit, form, n, gain, *, weights=None, max_reweights=2, options=None, last_size=False, pin=True):
+def _fit_size(crit, form, n, gain, *, weights=None, max_reweights=2, options=None, last_size=False, pin=True,
+              start=None):
     """Fit size n with the physical weights of ``gain`` (or the given ``weights``), reweighting while it helps.
 
+    ``start``: a model of the size below (or None) whose poles start the first fit
+    (:func:`_warm_poles`); each reweighted fit starts from the poles of the one before.
     Returns the :class:`_SizeResult` and the updated gains. ``outcome``: "converged" (tolerances
     met), "reference_limited" (the deviations left are p-k's own, see
     :meth:`_FlutterCriterion.diagnose`), or "add state" (recorded as "stop" for the ``last_size``).
@@ -1009,7 +1049,10 @@ def _fit_size(crit, form, n, gain, *, weights=None, max_reweights=2, options=Non
         W = crit.weights(gain) if weights is None else weights
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always", RuntimeWarning)
-            model = _decouple(_fit(form, crit.fit_table, n, W, options or {}), crit.zero_rows, crit.zero_cols)
+            poles = None if start is None else _warm_poles(start, n, crit.band)
+            model = _decouple(_fit(form, crit.fit_table, n, W, options or {}, start=poles), crit.zero_rows,
+                              crit.zero_cols)
+        start = model
         fit_time = time.perf_counter() - ti
         pinned = np.nan
         if pin and crit.ref.flutter is not None:
@@ -1066,6 +1109,27 @@ def _fit_normalisation(form, fit_options):
         return "appendix-a", options
     options.setdefault("normalisation", "modal")
     return options["normalisation"], options
+
+
+#: IPOPT options of the NLS fits inside the loop (the user's ``ipopt_options`` take precedence)
+_LOOP_IPOPT = {"acceptable_tol": 1e20, "acceptable_obj_change_tol": 1e-8}
+
+
+def _loop_options(form, fit_options):
+    """The fit options of the loop: the NLS stops once its cost no longer changes (:data:`_LOOP_IPOPT`).
+
+    The weighted fits of a big table put poles beyond the data (a chain of them at the
+    lower pole bound, the ratio ``pole_separation`` apart: their lags are nearly collinear
+    on the table), where IPOPT's scaled gradient never falls to ``acceptable_tol`` and it
+    crawls to ``max_iter`` with J unchanged to 1e-5 after a few dozen iterations (DLM wing,
+    Mach 0). The loop judges each fit by its flutter roots, not by the last digits of J, so
+    a fit is accepted once its normalised cost changes by less than 1e-8 over three
+    iterations, whatever the gradient.
+    """
+    options = dict(fit_options)
+    if "ipopt_options" in form.accepted_options():
+        options["ipopt_options"] = {**_LOOP_IPOPT, **(options.get("ipopt_options") or {})}
+    return options
 
 
 def _criterion(table, system, speeds, *, tol, damping_tol, valid_damping=0.05, damping_floor=0.005,
@@ -1251,15 +1315,16 @@ def fit_for_flutter(table, system, speeds, *, formulation="ms", max_states=None,
     if not sizes:
         raise ValueError(f"no {form.title} size has between min_states = {min_states} and max_states = {max_states} "
                          f"states (one {form.size_name} costs {form.states(1, m)[0]})")
-    options = dict(fit_options, restarts=restarts, seed=seed)
+    options = dict(_loop_options(form, fit_options), restarts=restarts, seed=seed)
     log.info("fit_for_flutter: reference flutter point %s, %.2f s", crit.ref.flutter, time.perf_counter() - t0)
     gain = np.ones(crit.k_r.size)
     iterations, best, status, index = [], None, "max_states", -1
-    at, scores = 0, []
+    at, scores, start = 0, [], None
     while at < len(sizes):
         n = sizes[at]
         size, gain = _fit_size(crit, form, n, gain, max_reweights=max_reweights, options=options,
-                               last_size=n == sizes[-1], pin=pin_flutter)
+                               last_size=n == sizes[-1], pin=pin_flutter, start=start)
+        start = size.model
         if best is None or size.best[0] < best.best[0] or size.outcome == "converged":
             best, index = size, len(iterations) + size.best[4]
         iterations += size.iterations

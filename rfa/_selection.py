@@ -271,7 +271,8 @@ def _select_for_flutter(table, form, system, speeds, *, max_states, tol, restart
         t0 = time.perf_counter()
         try:
             size, gain = _fit_size(crit, form, n, gain, weights=user_weights,
-                                   max_reweights=2 if user_weights is None else 0, options=options)
+                                   max_reweights=2 if user_weights is None else 0, options=options,
+                                   start=None if size is None else size.model)
         except TooFewDataError as exc:
             log.info("select_poles: size %d not fitted: %s", n, exc)
             if not points:
