@@ -53,7 +53,8 @@ roots say, and checks the result on the roots:
    smaller one's with the new poles in the widest gaps, :func:`_warm_poles`): on the DLM wing
    at Mach 0 the log-spaced start alone lets the weights push every pole beyond the data,
    losing the slow pole near the flutter k that the smaller fits had found (4 states: weighted
-   J 6.2e-3 and damping 0.25 from it, 4.5e-3 and 0.10 from the 2-state poles). The NLS
+   J 6.2e-3 and damping deviation 0.25 from it, 4.5e-3 and 0.10 from the 2-state fit's poles
+   -100, -0.25 with -20 and -1 added). The NLS
    stops once its cost stops changing (:func:`_loop_options`).
 
 Real tables: modes without aerodynamic coupling (rows and columns of the table that are zero
