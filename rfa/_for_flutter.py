@@ -57,6 +57,17 @@ roots say, and checks the result on the roots:
    -100, -0.25 with -20 and -1 added). The NLS
    stops once its cost stops changing (:func:`_loop_options`).
 
+Rigid-body modes: p-k is no reference for their roots (real or strongly damped, below the
+table's k range), and the physical weights of the elastic roots leave the rows and columns of
+those coordinates at low k loose; a fit can then get their quasi-steady derivatives wrong and
+grow a rigid-body root the table does not have (DLM wing, free-free, Mach 0.5, 120-200 m/s:
+a real root p = 2.7-3.1 rad/s, s = 0.02, that swamped a Newmark run, where the table's
+quasi-steady roots are neutral to 3e-4). Those elements (the rows and columns of the
+coordinates in the null space of K) are fitted with the largest weight at k up to a quarter
+of the lowest compared root's k over ``margin`` (the wing: k <= 0.05, three tabulated k; up
+to k = 0.2 they compete with the elastic roots' weights and cost a state): the wing's growing
+root is gone and 2 states meet the tolerances where 5 did.
+
 Real tables: modes without aerodynamic coupling (rows and columns of the table that are zero
 at every k) get exactly zero rows and columns in the model (it can only lower the fit error);
 with zero-stiffness (rigid-body) modes and a table without k = 0, A(0) is taken as
@@ -301,9 +312,9 @@ class FitIteration:
         (V, p) of the model's growing roots that the reference does not have, at reduced
         frequencies it speaks for (they fail the check).
     unverified : tuple of (float, complex)
-        (V, p) of growing roots at reduced frequencies below those of the reference roots
-        (rigid-body and other low-frequency dynamics, where p-k is no reference): reported,
-        not judged.
+        (V, p) of growing roots at reduced frequencies outside the band of the reference roots
+        (below it: rigid-body and other low-frequency dynamics, where p-k is no reference; or
+        above the fit range): reported, not judged.
     pinned : float
         :math:`|p - i\omega_f|` of the fitted model's flutter root before it was placed on the
         reference's (rad/s; nan when not pinned, see ``pin_flutter``).
@@ -418,7 +429,7 @@ class FlutterFit:
             lines.append("  fits whose solver did not converge (judged by the check all the same): "
                          + "; ".join(unconverged))
         if kept.unverified:
-            lines.append(f"  the kept model has {len(kept.unverified)} growing root(s) below the reference roots' "
+            lines.append(f"  the kept model has {len(kept.unverified)} growing root(s) outside the reference roots' "
                          f"reduced frequencies, which p-k cannot judge (rigid-body dynamics?), e.g. "
                          f"p = {kept.unverified[0][1]:.4g} at V = {kept.unverified[0][0]:.4g}")
         if self.table.has_steady and not self.reference_table_has_steady:
@@ -471,6 +482,10 @@ class _Structure:
         self.omega_min = float(np.sqrt(lam[~rigid].min())) if (~rigid).any() and lam[~rigid].min() > 0 else \
             self.omega_max
         self.n_rigid = int(rigid.sum())
+        #: coordinates taking part in the zero-stiffness modes (the null space of K)
+        U, sv, _ = np.linalg.svd(self.K)
+        null = U[:, sv <= 1e-10 * max(sv.max(), 1e-300)]
+        self.rigid_coords = (np.linalg.norm(null, axis=1) > 1e-6) if null.size else np.zeros(m, bool)
 
     def static_unstable(self, A0, V):
         """Whether K + q_d A0 has an eigenvalue with negative real part (static divergence passed) at speed V."""
@@ -553,6 +568,12 @@ class _FlutterCriterion:
         #: reduced frequencies the reference roots speak for: from the lowest k of the compared roots over
         #: ``margin`` to the fit range
         self.band = (float(k_r.min()) / margin, float(self.fit_table.k[-1]))
+        #: elements fitted with full weight: the rows and columns of the rigid-body coordinates at k up to a
+        #: quarter of the lowest compared root's k over the margin (their quasi-steady dynamics)
+        kf = self.fit_table.k
+        self.rigid_k = 0.25 * float(k_r.min()) / margin
+        rc = structure.rigid_coords
+        self.rigid_weight = (kf <= self.rigid_k)[:, None, None] & (rc[:, None] | rc[None, :])[None]
         self.A0_table = (table.A[0] if table.has_steady else table.A[0].real).real
         self.sens = self._sensitivities(reference.p[lightly], k_r, V[self.rows])
         self.kernel = self._kernel(k_r)
@@ -611,13 +632,15 @@ class _FlutterCriterion:
         return ker / np.maximum(ker.sum(axis=1, keepdims=True), 1e-300)
 
     def weights(self, gain):
-        """Fit weights (nk_fit, m, m) for root gains g_r, normalised to a maximum of 1, floored."""
+        """Fit weights (nk_fit, m, m) for root gains g_r, normalised to a maximum of 1, floored; 1 on the
+        rigid-body elements at low k (:attr:`rigid_weight`, see the module notes)."""
         W2 = np.einsum("r,rl,rij->lij", gain, self.kernel, self.sens**2)
         if self.ps_k.size:
             W2 = W2 + np.einsum("r,rl,rij->lij", self.ps_gain, self.ps_kernel, self.ps_sens**2)
         w = np.sqrt(W2) / self.scale0
-        w = w / w.max()
-        return np.maximum(w, self.floor)
+        w = np.maximum(w / w.max(), self.floor)
+        w[self.rigid_weight] = 1.0
+        return w
 
     # ---------------------------------------------------------------- checks
     def check(self, model):

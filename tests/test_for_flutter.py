@@ -89,11 +89,24 @@ def test_nastran_like_dlm_wing_meets_the_flutter_tolerances(study, nastran_like)
     assert fit.table.has_steady and not table.has_steady  # A(0) from Re A(ik_1), matched: the rigid modes
     np.testing.assert_allclose(model.A0, table.A[0].real, atol=1e-14)
     assert "extrapolated" in fit.summary()
+    # the rigid-body rows and columns carry the largest weight at low k (k <= 0.05 here: k = 0, 0.001, 0.01, 0.05)
+    rigid = nastran_like.rigid
+    low = fit.table.k <= 0.05
+    assert low.sum() == 4 and np.all(fit.weights[low][:, rigid, :] == 1.0) and np.all(fit.weights[low][:, :, rigid] == 1.0)
+    # so that the model's rigid-body dynamics do not grow below the flutter speed, as the table's quasi-steady
+    # roots (A(0) + s Im A(ik_1) / k_1) do not: every root of the state space is damped or neutral there
+    below = V[V < 0.98 * Vf]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        spectrum = flutter.state_space_eigen(system, model, below).spectrum
+    scale = np.abs(spectrum).max(axis=1)
+    assert np.all(spectrum.real.max(axis=1) <= 1e-4 * scale), spectrum.real.max(axis=1)
+    assert not fit.kept.unverified
 
 
 @pytest.mark.slow
 def test_nastran_like_dlm_wing_mach_0_meets_the_flutter_tolerances(study, nastran_like):
-    """The Mach 0 table needs 4 states (about a minute on a loaded 2-core machine: the NLS), hence slow."""
+    """The Mach 0 table (2 states, 2 s of CPU: an acceptance run of the study, hence slow)."""
     system, table = nastran_like.system, nastran_like.gaf(mach=0.0)
     Vf, V = _speeds(study, system, table, 25)
     fit = rfa.fit_for_flutter(table, system, V)
@@ -278,3 +291,36 @@ def test_select_poles_by_flutter_behaviour(section):
     assert by_J.model.n_states > sel.model.n_states
     with pytest.raises(ValueError, match="system and speeds go together"):
         rfa.select_poles(table, "ms", system=case.system)
+
+
+def test_warm_start_poles():
+    """Each fit starts from the previous one's poles, the new ones in the widest gaps (in ln |r|) of the band."""
+    from rfa._for_flutter import _warm_poles
+
+    class Model:
+        poles = np.array([-100.0, -0.25])
+
+    # band (0.2, 10): the pole beyond it counts at 10; gaps ln(0.25/0.2), ln(10/0.25): the new pole at sqrt(2.5)
+    np.testing.assert_allclose(_warm_poles(Model, 3, (0.2, 10.0)), [-100.0, -np.sqrt(2.5), -0.25])
+    # then the widest of (0.25, 1.58) and (1.58, 10): the upper one by rounding of the equal halves
+    four = _warm_poles(Model, 4, (0.2, 10.0))
+    assert four.size == 4 and four[0] == -100.0 and four[-1] == -0.25 and np.all(np.diff(four) > 0)
+    np.testing.assert_allclose(_warm_poles(Model, 2, (0.2, 10.0)), Model.poles)  # a reweight: the same poles
+
+    class Pair:
+        poles = np.array([-0.3 + 0.5j, -0.3 - 0.5j])
+
+    assert _warm_poles(Pair, 3, (0.2, 10.0)) is None  # complex poles: the formulation's own start
+    assert _warm_poles(Model, 1, (0.2, 10.0)) is None  # fewer states than the previous fit
+
+
+def test_loop_fits_stop_when_their_cost_stops_changing():
+    """The NLS fits of the loop accept a point once the cost no longer changes; the user's IPOPT options win."""
+    from rfa._for_flutter import _LOOP_IPOPT, _loop_options
+
+    ms = rfa.get_formulation("ms")
+    assert _loop_options(ms, {})["ipopt_options"] == _LOOP_IPOPT
+    mine = _loop_options(ms, {"ipopt_options": {"acceptable_tol": 1e-6}, "max_iter": 50})
+    assert mine["ipopt_options"]["acceptable_tol"] == 1e-6 and mine["max_iter"] == 50
+    assert mine["ipopt_options"]["acceptable_obj_change_tol"] == _LOOP_IPOPT["acceptable_obj_change_tol"]
+    assert "ipopt_options" not in _loop_options(rfa.get_formulation("roger"), {})
