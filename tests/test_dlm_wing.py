@@ -134,14 +134,13 @@ def test_goland_dlm_against_strip_theory():
 
 
 def test_wing_study_case():
-    """`flutter study wing`: the Nastran-like table cut at the first k above omega_max b / V_min."""
+    """`flutter study wing`: the Nastran-like table, the flutter-aware fit (it chooses its own k range)."""
     from flutter import study
 
     assert "wing" in study.CASES
     case = study.dlm_wing_case()
     tab = case.table
     assert case.system.n_modes == tab.n_modes == 10
-    k_need = np.sqrt(np.diag(case.system.K)).max() * tab.reference_length / case.velocities.min()
-    assert tab.k[-2] < k_need <= tab.k[-1]
-    np.testing.assert_array_equal(tab.k, NASTRAN_K[:tab.n_k])
+    assert case.fit == "flutter" and case.velocities[0] == 120.0 and case.velocities[-1] == 200.0
+    np.testing.assert_array_equal(tab.k, NASTRAN_K)
     assert not tab.A[:, case.meta["uncoupled"]].any()

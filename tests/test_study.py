@@ -318,3 +318,30 @@ def test_deferred_compressor_cases_build_the_direct_ones():
     # the compressible variant: complex pole pairs, larger models (not built here: its tables take seconds)
     [comp] = compressor_row_cases([1], mach=0.5, deferred=True)
     assert comp.build.args == (1, 0.5, "ms-complex", 10) and comp.cost > deferred.cost
+
+
+def test_a_flutter_aware_fit_case(tmp_path):
+    """fit="flutter": the model by rfa.fit_for_flutter, its record and rerun command in the report, its
+    state-space flutter point on double scanning's (both from the study's own sweeps)."""
+    import dataclasses
+
+    from flutter.study import StudyCase
+
+    case = dataclasses.replace(typical_section_case(), fit="flutter", velocities=np.linspace(1.2, 2.6, 29),
+                               max_states=2)
+    res = run_study([case], tmp_path, progress=False)[0]
+    fit = res["fit"]
+    assert fit["criterion"] == "flutter" and fit["status"] in ("converged", "reference_limited")
+    assert fit["iterations"] and fit["n_poles"] <= 2
+    pk, ss = res["flutter"]["pk"], res["flutter"]["state_space"]
+    assert ss["flutter_velocity"] == pytest.approx(pk["flutter_velocity"], rel=5e-3)
+    assert ss["flutter_frequency"] == pytest.approx(pk["flutter_frequency"], rel=5e-3)
+    text = (tmp_path / "report.md").read_text()
+    assert "Flutter-aware automatic fit (rfa.fit_for_flutter" in text
+    assert "| states | J (fitted k) | state-space V_f" in text
+    assert "flutter fit section_table.csv --system section_system.npz --speeds 1.2:2.6:29 --poles 2" in text
+    with pytest.raises(ValueError, match="fit must be"):
+        dataclasses.replace(case, fit="best")
+    with pytest.raises(ValueError, match="backward_table"):
+        StudyCase(name="x", title="x", system=case.system, table=case.table, velocities=case.velocities,
+                  backward_table=case.table, fit="flutter")

@@ -200,20 +200,30 @@ def dlm_wing_case(mach=0.5, velocities=None):
     """The Nastran-like DLM wing (:func:`flutter.cases.nastran_like_wing`) at one Mach number.
 
     10 mass-normalised modes (rigid plunge and pitch, 6 wing modes, 2 in-plane modes with
-    zero rows and columns), the Mach 0.5 table at Nastran's reduced frequencies up to the
-    first k above omega_max b / V_min (the speeds of interest need no more; the k = 10 end of
-    a DLM table is not converged), speeds 120-240 m/s at sea level.
+    zero rows and columns), the table at Nastran's 15 reduced frequencies 0.001-10, speeds
+    120-200 m/s at sea level, the model by the flutter-aware fit (:func:`rfa.fit_for_flutter`:
+    it chooses its k range, weights and size from the p-k roots at these speeds).
+
+    Notes
+    -----
+    Measured with the J-driven pole selection the case had before (6 poles at most, J <= 0.05,
+    the table cut at k = 5, 120-240 m/s): it stopped at J = 0.54 and the model's state space
+    gave flutter at 230.6 m/s, 4.85 Hz against p-k's 170.1 m/s, 10.94 Hz, with a growing rigid
+    plunge root at the Newmark speed. Above 200 m/s p-k has a second onset (233.7 m/s, the w1
+    branch at 5.4 Hz, k = 0.13, with the rigid pitch) whose damping (abs(a) ~ 0.002) a model
+    meets only with 16-19 states (three minutes of fitting): the range stops at 200 m/s
+    (1.18 V_f). With the table cut at k = 5 the w5 root at 120 m/s (k = 3.4) lies where p-k
+    interpolates between k = 2 and 5, and p-k's own error there (10 %) leaves the fit
+    reference-limited at 8 states; the whole table gives 5.
     """
     import rfa
     from ..cases import nastran_like_wing
 
     wing = nastran_like_wing(machs=(mach,))
-    V = np.linspace(120.0, 240.0, 41) if velocities is None else np.asarray(velocities, dtype=float)
+    V = np.linspace(120.0, 200.0, 41) if velocities is None else np.asarray(velocities, dtype=float)
     full = wing.gaf()
+    table = rfa.GAFTable(full.k, full.A, reference_length=full.reference_length, labels=full.labels, meta=full.meta)
     k_need = wing.frequencies.max() * wing.reference_length / V.min()
-    n_k = min(full.n_k, int(np.searchsorted(full.k, k_need)) + 1)
-    table = rfa.GAFTable(full.k[:n_k], full.A[:n_k], reference_length=full.reference_length, labels=full.labels,
-                         meta=full.meta)
     f = wing.frequencies / (2 * np.pi)
     modes = ", ".join(f"{lab} {fi:.1f}" for lab, fi in zip(wing.labels, f))
     return StudyCase(
@@ -222,8 +232,9 @@ def dlm_wing_case(mach=0.5, velocities=None):
         system=wing.system,
         table=table,
         velocities=V,
-        max_states=6,
+        max_states=12,
         tol=5e-2,
+        fit="flutter",
         units=SI_HZ,
         description=(
             f"Goland wing as a half model with half a fuselage: {wing.n_modes} normal modes, mass-normalised "
@@ -234,7 +245,10 @@ def dlm_wing_case(mach=0.5, velocities=None):
             f"k = omega b / V with b = {wing.reference_length:.4g} m (Nastran's REFC/2), the table's "
             f"{table.n_k} k from {table.k[0]:g} to {table.k[-1]:g} (omega_max b / V_min = {k_need:.2f}), "
             f"sea-level density {wing.system.density:g} kg/m^3. Reference: p-k on the coupled modes "
-            f"(in-plane modes removed) gives bending-torsion flutter near 170 m/s, 10.9 Hz at Mach 0.5."
+            f"(in-plane modes removed) gives bending-torsion flutter near 170 m/s, 10.9 Hz at Mach 0.5. The model "
+            f"is the flutter-aware fit (rfa.fit_for_flutter) at the speeds examined; above them (from 234 m/s) "
+            f"p-k has a second, low-frequency onset of the w1 branch with the rigid pitch, left out of the range: "
+            f"its damping needs 16-19 states."
         ),
         meta={"mach": float(mach), "n_panels": int(wing.mesh.n_panels), "rigid": wing.rigid.tolist(),
               "uncoupled": wing.uncoupled.tolist()},

@@ -67,6 +67,12 @@ class StudyCase:
         pole pairs).
     tol : float
         Target fit error J for the pole selection.
+    fit : {"select", "flutter"}
+        How the model is made: "select", the pole selection by J (:func:`rfa.select_poles`,
+        ``tol``); "flutter", the flutter-aware fit (:func:`rfa.fit_for_flutter` at
+        ``velocities``: k range, weights and size from the flutter roots of the table; the
+        model's state-space flutter point and lightly damped roots then match p-k on the
+        table). ``max_states`` bounds both.
     units : flutter._units.Units, optional
         How speeds, frequencies and times are written: SI (m/s, Hz, s) or the typical
         section's nondimensional units (b omega_theta, omega_theta, 1/omega_theta).
@@ -103,6 +109,7 @@ class StudyCase:
     max_states: int = 8
     formulation: str = "ms"
     tol: float = 1e-2
+    fit: str = "select"
     units: Units | None = None
     velocity_unit: str | None = None
     frequency_unit: str | None = None
@@ -114,6 +121,10 @@ class StudyCase:
     meta: dict = field(default_factory=dict)
 
     def __post_init__(self):
+        if self.fit not in ("select", "flutter"):
+            raise ValueError(f"fit must be 'select' or 'flutter', got {self.fit!r}")
+        if self.fit == "flutter" and self.backward_table is not None:
+            raise ValueError("fit='flutter' handles real systems: a case with a backward_table needs fit='select'")
         if self.units is None:
             if self.velocity_unit in (None, "m/s"):
                 self.units = units_for(frequency=self.frequency_unit or "Hz")
@@ -334,33 +345,24 @@ def _run_case(case, out_dir, step):
         back.save(out_dir / f"{name}_backward_table.csv")
         result["table"]["backward_file"] = f"{name}_backward_table.csv"
 
-    # ------------------------------------------------------------- fit with pole selection
+    # ------------------------------------------------------------- fit: pole selection by J, or flutter-aware
     t0 = time.perf_counter()
-    # complex modes: fit both travelling directions (phase n and N - n tables)
     form = rfa.get_formulation(case.formulation)
-    selection = rfa.select_poles(table, formulation=form.name, max_states=case.max_states, tol=case.tol,
-                                 restarts=case.restarts, backward_table=back)
-    model = selection.model
-    if model is None:  # tolerance not met (select_poles warned): keep the best model, say so in the report
-        model = min(selection.points, key=lambda pt: pt.J).model
+    if case.fit == "flutter":
+        model, result["fit"] = _flutter_fit(case, form)
+    else:
+        model, result["fit"] = _selected_fit(case, form)
     fit_time = time.perf_counter() - t0
     err = rfa.fit_error(model, table, backward_table=back)
     model.save(out_dir / f"{name}_model.npz", table=table)
-    # J (Appendix A) decides the selection; J_modal is what the NLS minimises (rfa.fit_error has both)
-    front = [(pt.n_states, pt.J, pt.max_relative_error,
-              float(rfa.fit_error(pt.model, table, backward_table=back).J_modal)) for pt in selection.points]
-    starts = []  # the starts the fits ran, in order of first use (continuation, log-spaced, ...)
-    for pt in selection.points:
-        for run in pt.model.fit_info.get("restarts", ()):
-            if run.get("start") not in starts:
-                starts.append(run.get("start"))
-    result["fit"] = {
+    result["fit"].update({
         "formulation": form.title, "method": form.name, "n_poles": model.n_states, "two_sided": back is not None,
-        "poles": _pole_list(model.poles), "J": float(err.J), "J_modal": float(err.J_modal), "max_relative_error": float(err.max_relative_error),
-        "worst": [int(x) for x in err.worst], "worst_k": float(err.worst_k),
-        "tol": case.tol, "tol_met": bool(err.J <= case.tol), "time_s": fit_time, "front": front,
-        "model_file": f"{name}_model.npz", "restarts": case.restarts, "starts": [str(x) for x in starts],
-    }
+        "poles": _pole_list(model.poles), "J": float(err.J), "J_modal": float(err.J_modal),
+        "max_relative_error": float(err.max_relative_error), "worst": [int(x) for x in err.worst],
+        "worst_k": float(err.worst_k), "tol": case.tol, "time_s": fit_time, "model_file": f"{name}_model.npz",
+        "restarts": case.restarts})
+    result["fit"].setdefault("tol_met", bool(err.J <= case.tol))
+    front = result["fit"]["front"]
     model_label = (f"MS {model.n_states} poles" if form.name == "ms" else
                    f"{form.name.upper()} {model.n_states} states")
     shown = _figures.largest_elements(table, _FIT_ELEMENTS)
@@ -370,7 +372,8 @@ def _run_case(case, out_dir, step):
     result["fit"]["elements_shown"] = [[table.labels[i], table.labels[j]] for i, j in shown]
     figures.append(FigureJob(_figures.plot_selection,
                              (front, {model_label: model}, table, out_dir / f"{name}_selection.png"),
-                             dict(tol=case.tol, chosen=(model.n_states, err.J))))
+                             dict(tol=None if case.fit == "flutter" else case.tol,
+                                  chosen=(model.n_states, result["fit"].get("chosen_J", err.J)))))
     result["figures"].update(fit=f"{name}_fit.png", selection=f"{name}_selection.png")
     step("fit")
 
@@ -443,6 +446,49 @@ def _run_case(case, out_dir, step):
     result["comparison"] = {"velocity": V0, "rows": rows}
     step("comparison")
     return result, figures
+
+
+def _selected_fit(case, form):
+    """The smallest model with J <= ``case.tol`` (:func:`rfa.select_poles`): (model, fit record)."""
+    table, back = case.table, case.backward_table
+    selection = rfa.select_poles(table, formulation=form.name, max_states=case.max_states, tol=case.tol,
+                                 restarts=case.restarts, backward_table=back)
+    model = selection.model
+    if model is None:  # tolerance not met (select_poles warned): keep the best model, say so in the report
+        model = min(selection.points, key=lambda pt: pt.J).model
+    # J (Appendix A) decides the selection; J_modal is what the NLS minimises (rfa.fit_error has both)
+    front = [(pt.n_states, pt.J, pt.max_relative_error,
+              float(rfa.fit_error(pt.model, table, backward_table=back).J_modal)) for pt in selection.points]
+    starts = []  # the starts the fits ran, in order of first use (continuation, log-spaced, ...)
+    for pt in selection.points:
+        for run in pt.model.fit_info.get("restarts", ()):
+            if run.get("start") not in starts:
+                starts.append(run.get("start"))
+    return model, {"criterion": "J", "front": front, "starts": [str(x) for x in starts]}
+
+
+def _flutter_fit(case, form):
+    """The flutter-aware fit (:func:`rfa.fit_for_flutter` at the case's speeds): (model, fit record).
+
+    ``iterations`` is the fit's own record (:meth:`rfa.FlutterFit.rows`), ``front`` each fit's
+    states and J for the figure. Tolerances not met: its warning goes into the report's notes.
+    """
+    fit = rfa.fit_for_flutter(case.table, case.system, case.velocities, formulation=form.name,
+                              max_states=case.max_states, restarts=case.restarts)
+    ref = fit.reference.flutter
+    record = {
+        "criterion": "flutter", "status": fit.status, "max_states": int(max(it.n_states for it in fit.iterations)
+                                                                        if case.max_states is None else case.max_states),
+        "n_speeds": int(np.size(case.velocities)), "tol_met": fit.converged, "k_max": fit.k_max,
+        "n_k_fit": int(fit.table.n_k), "tolerances": {k: float(v) for k, v in fit.tolerances.items()},
+        "reference_flutter": None if ref is None else [float(ref[0]), float(ref[1])],
+        "iterations": [[float(x) if isinstance(x, (float, np.floating)) else x for x in row] for row in fit.rows()],
+        "kept": int(fit.index % len(fit.iterations)), "unverified": len(fit.kept.unverified),
+        # the figure's error against states: each fit's J (Appendix A, unweighted, on the fitted k range)
+        "front": [(it.n_states, float(it.J), float("nan"), float("nan")) for it in fit.iterations],
+        "chosen_J": float(fit.kept.J), "starts": [],
+    }
+    return fit.model, record
 
 
 def _pole_list(poles):

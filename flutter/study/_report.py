@@ -57,12 +57,78 @@ def _rerun(res):
     V0, V1 = res["speed_range"]
     speeds = f"{V0:g}:{V1:g}:{res['n_speeds']}"
     units = " --units omega_theta" if res.get("nondimensional") else ""
+    if fit.get("criterion") == "flutter":
+        refit = (f"flutter fit {tab['file']} --system {tab['system_file']} --speeds {speeds} "
+                 f"--poles {fit['max_states']} --restarts {fit.get('restarts', 1)} --out my_model.npz")
+    else:
+        refit = (f"flutter fit {tab['file']} --auto --poles {fit['front'][-1][0]} --tol {fit['tol']:g} "
+                 f"--restarts {fit.get('restarts', 1)}{back} --out my_model.npz")
     return [
-        f"flutter fit {tab['file']} --auto --poles {fit['front'][-1][0]} --tol {fit['tol']:g} "
-        f"--restarts {fit.get('restarts', 1)}{back} --out my_model.npz",
+        refit,
         f"flutter sweep {fit['model_file']} --system {tab['system_file']} --speeds {speeds}{units} --out ms.png",
         f"flutter sweep {tab['file']} --system {tab['system_file']} --speeds {speeds}{back}{units} --out pk.png",
     ]
+
+
+def _selection_lines(fit):
+    """The pole selection by J: how it chose, the model, the error against states."""
+    lines = [
+        f"Automatic pole selection ({fit.get('formulation', 'minimum state')}, sizes 1, 2, ... states until "
+        f"J <= {fit['tol']:g}; each fit {_starts(fit)}; the NLS minimises J_modal, the selection stops on J of "
+        "Appendix A, both defined above) chose "
+        f"**{fit['n_poles']} {'poles' if fit.get('method', 'ms') == 'ms' else 'states'}**: J = {_fmt(fit['J'])}"
+        + (f" (J_modal = {_fmt(fit['J_modal'])})" if fit.get("J_modal") is not None else "")
+        + f", largest relative error {_fmt(100 * fit['max_relative_error'], 3)} %, "
+        f"fitted in {fit['time_s']:.2f} s (all sizes). Poles (reduced, s = p c / V): "
+        f"{', '.join(_pole(r) for r in fit['poles'])}. Model file: `{fit['model_file']}`."
+        + (" Complex modes: the model is fitted on both travelling directions (the tables of phase numbers "
+           "n and N - n, i.e. A(ik) and A(-ik)), and J counts both." if fit.get("two_sided") else "")
+        + ("" if fit["tol_met"] else f" **The target J was not reached within {fit['front'][-1][0]} states: "
+           "the best model is used.**"),
+        "",
+        "| states | J (Appendix A) | J_modal | largest relative error |",
+        "| ---: | ---: | ---: | ---: |",
+    ]
+    lines += [f"| {int(row[0])} | {_fmt(row[1])} | {_fmt(row[3] if len(row) > 3 else None)} | "
+              f"{_fmt(100 * row[2], 3)} % |" for row in fit["front"]]
+    return lines
+
+
+def _flutter_fit_lines(fit, vu):
+    """The flutter-aware fit: what it does, the model, each fit against p-k on the table."""
+    tol = fit["tolerances"]
+    ref = fit.get("reference_flutter")
+    outcome = {"converged": "met the tolerances",
+               "reference_limited": "stopped with the deviations left that are p-k's own (harmonic approximation)",
+               "max_states": f"did not meet the tolerances within {fit['max_states']} states: the best model is used"}
+    lines = [
+        f"Flutter-aware automatic fit (rfa.fit_for_flutter, {fit.get('formulation', 'minimum state')}): p-k on the "
+        f"table at the {fit.get('n_speeds', 'examined')} speeds gives the lightly damped roots (abs(a) < "
+        f"{tol['valid_damping']:g}); the fit uses k <= {fit['k_max']:g} ({fit['n_k_fit']} k), weights from "
+        "those roots' sensitivities, the flutter root placed on p-k's (harmonic there), and is judged by its exact "
+        f"state-space roots: flutter speed and frequency within {100 * tol['tol']:g} % of p-k's, damping of the "
+        f"compared roots within {100 * tol['damping_tol']:g} % (relative to max(abs(a), {tol['damping_floor']:g})); "
+        f"reweighted, then states added, until they are. It **{outcome.get(fit['status'], fit['status'])}** with "
+        f"**{fit['n_poles']} {'poles' if fit.get('method', 'ms') == 'ms' else 'states'}**, fitted in "
+        f"{fit['time_s']:.2f} s (all fits): on the whole table J = {_fmt(fit['J'])} (J_modal = {_fmt(fit['J_modal'])}), "
+        f"largest relative error {_fmt(100 * fit['max_relative_error'], 3)} % (the weights leave the elements that do "
+        "not move the roots loose). Poles (reduced, s = p c / V): "
+        f"{', '.join(_pole(r) for r in fit['poles'])}. Model file: `{fit['model_file']}`."
+        + (f" Reference flutter point (p-k on the table): {ref[0]:.5g} {vu}, {ref[1] / (2 * np.pi):.5g} Hz." if ref
+           else ""),
+        "",
+        f"| states | J (fitted k) | state-space V_f ({vu}) | speed error | frequency error | damping deviation "
+        "| action |",
+        "| ---: | ---: | ---: | ---: | ---: | ---: | --- |",
+    ]
+    for i, (n, J, _Jw, Vf, ev, ew, ed, _ef, _ns, _t, action) in enumerate(fit["iterations"]):
+        mark = " (kept)" if i == fit.get("kept") else ""
+        lines.append(f"| {int(n)} | {_fmt(J)} | {_fmt(Vf, 5)} | {100 * ev:+.3f} % | {100 * ew:+.3f} % | "
+                     f"{_fmt(100 * ed, 3)} % | {action}{mark} |")
+    if fit.get("unverified"):
+        lines += ["", f"The kept model has {fit['unverified']} growing root(s) at reduced frequencies below the "
+                      "compared roots' (rigid-body dynamics), where p-k is no reference: not judged."]
+    return lines
 
 
 def _case_section(res):
@@ -93,24 +159,11 @@ def _case_section(res):
         "",
         "### Rational approximation",
         "",
-        f"Automatic pole selection ({fit.get('formulation', 'minimum state')}, sizes 1, 2, ... states until "
-        f"J <= {fit['tol']:g}; each fit {_starts(fit)}; the NLS minimises J_modal, the selection stops on J of "
-        "Appendix A, both defined above) chose "
-        f"**{fit['n_poles']} {'poles' if fit.get('method', 'ms') == 'ms' else 'states'}**: J = {_fmt(fit['J'])}"
-        + (f" (J_modal = {_fmt(fit['J_modal'])})" if fit.get("J_modal") is not None else "")
-        + f", largest relative error {_fmt(100 * fit['max_relative_error'], 3)} %, "
-        f"fitted in {fit['time_s']:.2f} s (all sizes). Poles (reduced, s = p c / V): "
-        f"{', '.join(_pole(r) for r in fit['poles'])}. Model file: `{fit['model_file']}`."
-        + (" Complex modes: the model is fitted on both travelling directions (the tables of phase numbers "
-           "n and N - n, i.e. A(ik) and A(-ik)), and J counts both." if fit.get("two_sided") else "")
-        + ("" if fit["tol_met"] else f" **The target J was not reached within {fit['front'][-1][0]} states: "
-           "the best model is used.**"),
-        "",
-        "| states | J (Appendix A) | J_modal | largest relative error |",
-        "| ---: | ---: | ---: | ---: |",
     ]
-    lines += [f"| {int(row[0])} | {_fmt(row[1])} | {_fmt(row[3] if len(row) > 3 else None)} | "
-              f"{_fmt(100 * row[2], 3)} % |" for row in fit["front"]]
+    if fit.get("criterion") == "flutter":
+        lines += _flutter_fit_lines(fit, vu)
+    else:
+        lines += _selection_lines(fit)
     figs = res["figures"]
     shown = ", ".join(f"A[{i}, {j}]" for i, j in fit.get("elements_shown", []))
     m2 = tab["n_modes"] ** 2
