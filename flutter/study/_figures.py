@@ -9,7 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["largest_elements", "plot_fit", "plot_poles", "plot_pareto", "plot_selection", "plot_time_response"]
+__all__ = ["largest_elements", "plot_fit", "plot_poles", "plot_pareto", "plot_selection", "plot_flutter_fit",
+           "plot_time_response"]
 
 _DPI = 100
 
@@ -166,6 +167,44 @@ def plot_selection(front, models, table, path, *, tol=None, chosen=None):
     _poles_axes(ax_poles, models, table)
     ax_front.set_title("error against states")
     ax_poles.set_title("poles of the chosen model")
+    fig.subplots_adjust(left=0.07, right=0.98, bottom=0.14, top=0.92, wspace=0.3)
+    _save(fig, path)
+
+
+def plot_flutter_fit(iterations, models, table, path, *, tolerances, kept=None):
+    """The flutter-aware fit in one figure: each fit's errors over their tolerances (left), the poles (right).
+
+    Parameters
+    ----------
+    iterations : sequence of rows of :meth:`rfa.FlutterFit.rows`
+        (n_states, J, J_weighted, V_f, speed error, frequency error, damping error, ...).
+    tolerances : dict
+        ``tol`` (flutter speed and frequency) and ``damping_tol``.
+    kept : int, optional
+        Index of the kept fit.
+    """
+    fig = _figure(11, 3.8)
+    ax, ax_poles = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1, 1.3]})
+    rows = np.asarray([r[:7] for r in iterations], dtype=float)
+    fits = np.arange(1, rows.shape[0] + 1)
+    flutter_err = np.maximum(np.abs(rows[:, 4]), np.abs(rows[:, 5])) / tolerances["tol"]
+    ax.semilogy(fits, rows[:, 6] / tolerances["damping_tol"], "o-", label="damping deviation / tolerance")
+    # the flutter root is placed on p-k's (errors of 1e-10): drawn at the axis floor, 1e-3 of the tolerance
+    ax.semilogy(fits, np.maximum(flutter_err, 1e-3), "s--", label="flutter speed, frequency error / tolerance")
+    ax.set_xticks(fits)
+    ax.axhline(1.0, color="0.5", ls=":", label="tolerance")
+    if kept is not None:
+        ax.semilogy([fits[kept]], [rows[kept, 6] / tolerances["damping_tol"]], "r*", ms=14, label="kept")
+    for f, n in zip(fits, rows[:, 0]):
+        ax.annotate(f"{int(n)}", (f, rows[f - 1, 6] / tolerances["damping_tol"]), textcoords="offset points",
+                    xytext=(0, 6), ha="center", fontsize=7)
+    ax.set_xlabel("fit (labels: auxiliary states)")
+    ax.set_ylabel("error / tolerance")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title("each fit against p-k on the table")
+    _poles_axes(ax_poles, models, table)
+    ax_poles.set_title("poles of the kept model")
     fig.subplots_adjust(left=0.07, right=0.98, bottom=0.14, top=0.92, wspace=0.3)
     _save(fig, path)
 

@@ -370,10 +370,15 @@ def _run_case(case, out_dir, step):
                              dict(count=_FIT_ELEMENTS, title=f"{case.title}: table and minimum-state fit",
                                   backward_table=back)))
     result["fit"]["elements_shown"] = [[table.labels[i], table.labels[j]] for i, j in shown]
-    figures.append(FigureJob(_figures.plot_selection,
-                             (front, {model_label: model}, table, out_dir / f"{name}_selection.png"),
-                             dict(tol=None if case.fit == "flutter" else case.tol,
-                                  chosen=(model.n_states, result["fit"].get("chosen_J", err.J)))))
+    if case.fit == "flutter":
+        figures.append(FigureJob(_figures.plot_flutter_fit,
+                                 (result["fit"]["iterations"], {model_label: model}, table,
+                                  out_dir / f"{name}_selection.png"),
+                                 dict(tolerances=result["fit"]["tolerances"], kept=result["fit"]["kept"])))
+    else:
+        figures.append(FigureJob(_figures.plot_selection,
+                                 (front, {model_label: model}, table, out_dir / f"{name}_selection.png"),
+                                 dict(tol=case.tol, chosen=(model.n_states, err.J))))
     result["figures"].update(fit=f"{name}_fit.png", selection=f"{name}_selection.png")
     step("fit")
 
@@ -484,9 +489,9 @@ def _flutter_fit(case, form):
         "reference_flutter": None if ref is None else [float(ref[0]), float(ref[1])],
         "iterations": [[float(x) if isinstance(x, (float, np.floating)) else x for x in row] for row in fit.rows()],
         "kept": int(fit.index % len(fit.iterations)), "unverified": len(fit.kept.unverified),
-        # the figure's error against states: each fit's J (Appendix A, unweighted, on the fitted k range)
+        # each fit's states and J (Appendix A, unweighted, on the fitted k range)
         "front": [(it.n_states, float(it.J), float("nan"), float("nan")) for it in fit.iterations],
-        "chosen_J": float(fit.kept.J), "starts": [],
+        "starts": [],
     }
     return fit.model, record
 

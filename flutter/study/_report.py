@@ -174,7 +174,8 @@ def _case_section(res):
     if fit.get("two_sided"):
         caption += ("; the backward direction as squares (A(-ik), from the table of phase number N - n) against "
                     "the model at s = -ik (dashed)")
-    lines += ["", caption + ".", "", f"![fit]({figs['fit']})", "", f"![pole selection]({figs['selection']})", ""]
+    second = "flutter-aware fit" if fit.get("criterion") == "flutter" else "pole selection"
+    lines += ["", caption + ".", "", f"![fit]({figs['fit']})", "", f"![{second}]({figs['selection']})", ""]
     lines += ["### Flutter", "",
               f"| method | flutter speed ({vu}) | flutter frequency ({fu}) | unconverged roots | roots outside the table | compute time (s) |",
               "| --- | ---: | ---: | ---: | ---: | ---: |"]
