@@ -875,7 +875,8 @@ def _fit(form, table, n, weights, options, start=None):
     if "seed" in sweep:
         sweep["seed"] += n
     if start is not None and form.name in _WARM_FORMS and "initial_poles" not in options:
-        options["initial_poles"] = start
+        bounds = sweep.get("pole_bounds")  # the user's: the new poles of the band may lie outside
+        options["initial_poles"] = start if bounds is None else np.clip(start, min(bounds), max(bounds))
     return form.fit(table, n, **form.sweep_options(weights=weights, **sweep), **options)
 
 

@@ -314,6 +314,16 @@ def test_warm_start_poles():
     assert _warm_poles(Model, 1, (0.2, 10.0)) is None  # fewer states than the previous fit
 
 
+def test_warm_start_inside_the_users_pole_bounds(section):
+    """With pole_bounds given, the warm starts (new poles in the band) are clipped into them."""
+    case, table = section
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # reference limited (p-k's own damping error)
+        fit = rfa.fit_for_flutter(table, case.system, np.linspace(1.2, 2.6, 15), max_states=3, min_states=1,
+                                  pole_bounds=(-0.6, -0.1), skip_sizes=False)
+    assert fit.iterations and np.all((fit.model.poles >= -0.6) & (fit.model.poles <= -0.1))
+
+
 def test_loop_fits_stop_when_their_cost_stops_changing():
     """The NLS fits of the loop accept a point once the cost no longer changes; the user's IPOPT options win."""
     from rfa._for_flutter import _LOOP_IPOPT, _loop_options
