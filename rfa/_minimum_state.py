@@ -19,7 +19,12 @@ structure is used:
   Gauss-Newton part of the Hessian (positive semi-definite) by default: the exact
   Hessian's negative curvature far from a minimum makes IPOPT regularise it heavily and
   crawl. Gauss-Newton converges linearly where a residual is left, so a point is also
-  accepted once the cost no longer changes (to 1e-9 over three iterations).
+  accepted once the cost no longer changes (to 1e-9 over three iterations). The Hessian
+  is damped by :math:`10^{-12}` of its largest diagonal entry (Levenberg-Marquardt): a
+  start whose states are hardly used has a nearly singular Hessian, and without the
+  damping IPOPT's first step and inertia test there followed the rounding of the data, so
+  that the same table in other units took another path (the 10-mode DLM table: J_modal
+  1.79 against 1.56).
 * Stable poles by bounds: :math:`r_l, \sigma_k \in [r_{lo}, r_{hi}]`, :math:`r_{hi} < 0`,
   default :math:`[-10\,k_{max}, -\min(k_1, k_{max}/100)/2]` (k_1 the smallest positive k),
   :math:`\omega_k \in [10^{-3} |r_{hi}|, |r_{lo}|]`, scaled by :math:`k_{max}`; the real
@@ -32,6 +37,8 @@ structure is used:
   poles as in the paper; D, E of each start by a few alternating least-squares sweeps
   (Appendix A). The starts stop once two of them reach the same J (to 1e-5): the minimum
   has then been found twice (the typical section's five starts all reach the same J).
+  A later start replaces an earlier one only with a J lower by more than 1e-8 (relative),
+  so that rounding does not decide between equal starts.
 * Screened starts. On big tables the starts end in different local minima (they never
   agree) after hundreds of Gauss-Newton iterations, most of them spent in the last few
   per cent of J. With several starts each is therefore run for ``screen_iterations``
@@ -77,7 +84,10 @@ _SUCCESS = ("Solve_Succeeded", "Solved_To_Acceptable_Level")
 _WARM_START = {"warm_start_init_point": "yes", "warm_start_bound_push": 1e-9, "warm_start_bound_frac": 1e-9,
                "warm_start_slack_bound_push": 1e-9, "warm_start_slack_bound_frac": 1e-9,
                "warm_start_mult_bound_push": 1e-9, "mu_init": 1e-9}
+#: Levenberg-Marquardt damping of the Hessian given to IPOPT, relative to its largest diagonal entry
+_DAMPING = 1e-12
 _AGREE = 1e-5  # two starts agree when their J differ by less than this, relative,
+_TIE = 1e-8  # J of two starts closer than this (relative) are a tie: the earlier start is kept
 _EXACT = 1e-9  # or by less than this fraction of J without lags (exact data: J at rounding level)
 _NLS_ONLY = ("initial", "complex_pairs", "pole_separation", "max_iter", "tol", "start_sweeps", "ipopt_options",
              "hessian", "screen_iterations")
@@ -91,6 +101,12 @@ def _check_int(name, value, minimum):
     if value < minimum:
         raise ValueError(f"{name} must be >= {minimum}, got {value}")
     return int(value)
+
+
+def _lower(J, best):
+    """J lower than ``best`` by more than rounding (:data:`_TIE`, relative): ties keep the earlier start,
+    so that the choice does not change with the units of the table."""
+    return J < best * (1.0 - _TIE)
 
 
 def _useful_range(data, bounds):
@@ -132,9 +148,9 @@ class _NLSProblem:
     """
 
     def __init__(self, data, layout, bounds, max_iter, tol, ipopt_options=None, separation=0.0, gauge=1e-2,
-                 hessian="gauss-newton"):
+                 hessian="gauss-newton", damping=_DAMPING):
         self.data, self.layout, self.bounds, self.separation = data, layout, bounds, float(separation)
-        self.hessian = hessian
+        self.hessian, self.damping = hessian, float(damping)
         self.cost = MSCost(data, layout)
         self.gauge_weight = float(gauge)
         self.kref = float(np.max(np.abs(data.k)))
@@ -194,6 +210,9 @@ class _NLSProblem:
                 g[:nth] *= self.kref
                 H[:nth] *= self.kref
                 H[:, :nth] *= self.kref
+                # scale-free damping: nearly singular Hessians (a state the start hardly uses) get
+                # definite curvature, so that IPOPT's step and inertia test do not follow rounding
+                H[np.diag_indices_from(H)] += self.damping * max(float(np.max(np.diag(H))), 0.0)
             val = (f, g, H)
             self._cache = (x.tobytes(), 2 if order else 0, val)
         return val[order]
@@ -751,10 +770,10 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
         log.info("MS-NLS start %s: J = %.6e, IPOPT %s in %d iterations", name, st["J"], st["status"],
                  st["iterations"])
         if st["screened"]:  # still descending at the screening limit: only the best such start goes on
-            if screened is None or st["J"] < screened[0]:
+            if screened is None or _lower(st["J"], screened[0]):
                 screened = (st["J"], theta, D, E, st)
             continue
-        if best is None or st["J"] < best[0]:
+        if best is None or _lower(st["J"], best[0]):
             best = (st["J"], theta, D, E, st)
         Js = np.sort([r["J"] for r in runs if not r["screened"]])
         if Js.size > 1 and Js[1] - Js[0] <= _AGREE * Js[0] + _EXACT * np.sqrt(cost.f0):
@@ -766,7 +785,7 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
         runs[runs.index(screened[4])] = st
         log.info("MS-NLS start %s resumed: J = %.6e, IPOPT %s in %d iterations", st["start"], st["J"], st["status"],
                  st["iterations"])
-        if best is None or st["J"] < best[0]:
+        if best is None or _lower(st["J"], best[0]):
             best = (st["J"], theta, D, E, st)
     for r in runs:
         for key in ("_x", "_lam_x", "_lam_g"):

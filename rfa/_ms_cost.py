@@ -483,6 +483,8 @@ class MSCost:
         and the gradient at zero, (m, n_p).
         """
         m = self.m
+        if self.diagonal_terms and self.n_groups == 1:
+            return self._factor_system_diagonal(fixed, bases[0][0], solve_for)
         t = self.layout.terms[:, 0]
         zero = np.zeros((m, self.layout.n_p))
         if solve_for == "E":
@@ -497,6 +499,23 @@ class MSCost:
         H = P.T @ sv @ P
         BY = self._apply_t(bases[0], self.Yt)
         g = -((wv * BY.T[:, t]) @ P).reshape(m, m, -1).sum(axis=axis)
+        return H, g
+
+    def _factor_system_diagonal(self, fixed, B, solve_for):
+        """:meth:`_factor_system` for one weight group and one term per state (real poles, real
+        coefficients): the sums over the elements of a row or column as matrix products."""
+        m, n = self.m, self.layout.n_p
+        W = self.w2.reshape(m, m)  # (i, j)
+        if solve_for == "D":  # the other factor's values per element are E[l, j]: sums over j
+            W, F = W.T, fixed.T  # (j, i), (j, l)
+        else:
+            F = fixed  # D[i, l]: sums over i
+        G = B.T @ B
+        H = (W.T @ (F[:, :, None] * F[:, None, :]).reshape(m, n * n)).reshape(m, n, n) * G
+        BY = (B.T @ self.Yt).reshape(n, m, m)  # [l, i, j]
+        if solve_for == "D":
+            BY = np.swapaxes(BY, 1, 2)
+        g = -np.einsum("ab,al,lab->bl", W, F, BY, optimize=False)
         return H, g
 
     def best_E(self, theta, D, bases=None):
@@ -533,6 +552,8 @@ class MSCost:
         such orbit (two, d and -d), so adding it changes no minimum.
         """
         m, npp = self.m, self.layout.n_p
+        if self.layout.n_pairs == 0 and not self.layout.complex:
+            return self._gauge_real(D, order)
         Ca, Cb = self._gauge_maps()  # d_g = D (Ca[g] + i Cb[g])
         X, Y = D @ Ca.T, D @ Cb.T  # (m, n_g)
         re = np.sum(X**2, axis=0) - np.sum(Y**2, axis=0) - 1.0
@@ -561,6 +582,21 @@ class MSCost:
                 H += (W.T @ blk[:, u * m:(u + 1) * m, v * m:(v + 1) * m].reshape(Cu.shape[0], -1)).reshape(
                     npp, npp, m, m)
         return val, g.ravel(), H.transpose(2, 0, 3, 1).reshape(m * npp, m * npp)
+
+    def _gauge_real(self, D, order):
+        """:meth:`gauge` of real poles with real coefficients: :math:`\\sum_l (|d_l|^2 - 1)^2`, one block per column."""
+        m, n = D.shape
+        re = np.sum(D**2, axis=0) - 1.0
+        val = float(re @ re)
+        if order == 0:
+            return val, None, None
+        g = 4.0 * D * re
+        if order == 1:
+            return val, g.ravel(), None
+        H = np.zeros((m, n, m, n))
+        ar = np.arange(n)
+        H[:, ar, :, ar] = 8.0 * D.T[:, :, None] * D.T[:, None, :] + 4.0 * re[:, None, None] * np.eye(m)
+        return val, g.ravel(), H.reshape(m * n, m * n)
 
     def _gauge_maps(self):
         """(Ca, Cb) (n_g, n_p): the complex modal columns d_g = D (Ca[g] + i Cb[g]) whose scale is free."""

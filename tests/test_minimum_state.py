@@ -290,6 +290,30 @@ def test_units_and_modal_scaling_change_neither_poles_nor_flutter_point():
     assert np.max(np.abs(paper.poles / ref.poles - 1)) > 1e-4
 
 
+def test_dlm_table_in_other_units_or_with_a_mode_rescaled_gives_the_same_fit(nastran_like):
+    """The 10-mode Nastran-like DLM table (rigid and uncoupled modes, entries of 1e-3, k to 10) by the
+    defaults (8 poles, five screened starts): times 1e-3 or with one mode scaled by 1e3 it gives the
+    same poles and state-space flutter point. Its starts pass through nearly singular Hessians, where
+    IPOPT's step followed rounding without the damping (J_modal 1.79 against 1.56 in the two units)."""
+    import flutter
+
+    tab = nastran_like.gaf(mach=0.5)
+    V = np.linspace(120.0, 220.0, 21)
+    ref = rfa.fit_minimum_state(tab, 8)
+    assert ref.fit_info["converged"]
+    Vf, wf = flutter.state_space_eigen(nastran_like.system, ref, V).flutter_point()
+    lam = np.ones(tab.n_modes)
+    lam[3] = 1e3
+    for alpha, scale in ((1e-3, np.ones(tab.n_modes)), (1.0, lam)):
+        tab2, sys2 = _scaled(nastran_like, tab, alpha, scale)
+        model = rfa.fit_minimum_state(tab2, 8)
+        np.testing.assert_allclose(model.poles, ref.poles, rtol=1e-6)
+        assert model.fit_info["J_modal"] == pytest.approx(ref.fit_info["J_modal"], rel=1e-8)
+        assert [r["start"] for r in model.fit_info["restarts"]] == [r["start"] for r in ref.fit_info["restarts"]]
+        V2, w2 = flutter.state_space_eigen(sys2, model, V).flutter_point()
+        assert V2 == pytest.approx(Vf, rel=1e-6) and w2 == pytest.approx(wf, rel=1e-6)
+
+
 def _nastran_like(seed=0):
     """A known 6-mode model with what real tables have: a rigid mode (A(0) singular), a mode without
     aerodynamic coupling (zero row and column), entries of order 1e-3, k from 0.001 to 10, no k = 0."""

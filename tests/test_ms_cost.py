@@ -118,3 +118,32 @@ def test_sweeps_never_increase_the_cost():
     data, layout, cost, theta, D, _ = _setup(False, 3, 0, seed=5)
     f = [cost.sweeps(theta, D, n)[2] for n in range(6)]
     assert np.all(np.diff(f) <= 1e-12 * f[0])
+
+
+@pytest.mark.parametrize("weights", [None, "per-frequency"])
+def test_one_weight_group_of_real_poles_solves_and_derives_like_the_general_path(weights):
+    """Real poles, real coefficients and one weight profile over k (the default fits) take matrix
+    products over the rows and columns of the table: the optimal factors, the reduced gradient and
+    Hessian and the gauge are checked against the stationarity of the full cost and finite differences."""
+    rng = np.random.default_rng(7)
+    w = None if weights is None else rng.uniform(0.2, 2.0, 11)
+    data = FitData(_table(False, seed=2), weights=w)
+    layout = PoleLayout(3)
+    cost = MSCost(data, layout)
+    assert cost.n_groups == 1 and cost.diagonal_terms
+    theta = -np.geomspace(0.1, 1.0, 3)
+    D = rng.normal(size=(3, 3))
+    E = cost.best_E(theta, D)
+    assert np.abs(cost.evaluate(theta, D, E, 1)["g_E"]).max() < 1e-12 * np.abs(E).max()
+    D2 = cost.best_D(theta, E)
+    assert np.abs(cost.evaluate(theta, D2, E, 1)["g_D"]).max() < 1e-12 * np.abs(D2).max()
+    f, g, H, _ = cost.reduced(theta, D, gauge_weight=0.3, exact=True)
+    x = np.concatenate([theta, D.ravel()])
+    g_fd, H_fd = _fd(lambda y: cost.reduced(y[:3], y[3:].reshape(3, -1), 1, gauge_weight=0.3)[:2], x)
+    np.testing.assert_allclose(g, g_fd, atol=1e-7 * np.abs(g).max())
+    np.testing.assert_allclose(H, H_fd, atol=2e-6 * np.abs(H).max())
+    val, gg, Hg = cost.gauge(D)
+    assert val == pytest.approx(np.sum((np.sum(D**2, axis=0) - 1.0) ** 2), rel=1e-14)
+    g_fd, H_fd = _fd(lambda y: cost.gauge(y.reshape(3, 3), 1)[:2], D.ravel())
+    np.testing.assert_allclose(gg, g_fd, atol=1e-8 * np.abs(gg).max())
+    np.testing.assert_allclose(Hg, H_fd, atol=1e-7 * np.abs(Hg).max())
