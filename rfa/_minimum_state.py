@@ -44,9 +44,9 @@ structure is used:
   per cent of J. With several starts each is therefore run for ``screen_iterations``
   IPOPT iterations only; the best of those still descending is then continued to
   convergence from its iterate and multipliers (warm start), the others are dropped.
-  Measured (CPU time, one thread): the 10-mode DLM table with 8 poles takes 3.4 instead
-  of 9.2 s for a J 9 % above that of five full runs, the Goland strip wing 1.1 instead of
-  2.1 s (8 poles, +4 %), 2.6 instead of 5.1 s (16 poles, +1 %); the typical section's
+  Measured (CPU time, one thread): the 10-mode DLM table with 8 poles takes 1.1 instead
+  of 8.3 s for a J 3.4 % above that of five full runs, the Goland strip wing 1.1 instead of
+  2.3 s (8 poles, same J), 2.4 instead of 4.9 s (16 poles, same J); the typical section's
   starts converge within the screening and are unchanged.
 * The table is fitted in modal units (each mode scaled by the square root of its diagonal
   peak, :func:`rfa._fitdata.modal_scales`) and the model scaled back: with the modal

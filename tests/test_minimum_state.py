@@ -314,6 +314,20 @@ def test_dlm_table_in_other_units_or_with_a_mode_rescaled_gives_the_same_fit(nas
         assert V2 == pytest.approx(Vf, rel=1e-6) and w2 == pytest.approx(wf, rel=1e-6)
 
 
+@pytest.mark.slow
+def test_screened_dlm_fit_is_close_to_the_best_of_full_runs(nastran_like):
+    """The screening (five starts, 30 IPOPT iterations each, the best continued) against its independent
+    reference, every start run to convergence: on the DLM table the kept J is within 5 % of the best
+    full run (measured: 1.677 against 1.622, 1.1 s against 8.3 s of CPU)."""
+    tab = nastran_like.gaf(mach=0.5)
+    fast = rfa.fit_minimum_state(tab, 8)
+    full = rfa.fit_minimum_state(tab, 8, screen_iterations=None)
+    assert fast.fit_info["converged"] and full.fit_info["converged"]
+    assert sum(r["iterations"] for r in fast.fit_info["restarts"]) < 0.5 * sum(
+        r["iterations"] for r in full.fit_info["restarts"])
+    assert full.fit_info["J_modal"] <= fast.fit_info["J_modal"] <= 1.05 * full.fit_info["J_modal"]
+
+
 def _nastran_like(seed=0):
     """A known 6-mode model with what real tables have: a rigid mode (A(0) singular), a mode without
     aerodynamic coupling (zero row and column), entries of order 1e-3, k from 0.001 to 10, no k = 0."""
