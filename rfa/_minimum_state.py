@@ -29,7 +29,20 @@ structure is used:
   default :math:`[-10\,k_{max}, -\min(k_1, k_{max}/100)/2]` (k_1 the smallest positive k),
   :math:`\omega_k \in [10^{-3} |r_{hi}|, |r_{lo}|]`, scaled by :math:`k_{max}`; the real
   poles are ordered and kept apart by the ratio :math:`|r_l|/|r_{l+1}| \ge 1 + \delta`
-  (linear constraints): coalescing poles make the problem singular.
+  (linear constraints): coalescing poles make the problem singular. Pairs likewise: the two
+  poles of a pair by :math:`\omega_k \ge (\delta/2)|\sigma_k|`, different pairs by the ratio
+  :math:`(\omega_k + |\sigma_k|) / (\omega_{k+1} + |\sigma_{k+1}|) \ge 1 + \delta` of their
+  1-norms (linear too, and scale-free: two pairs are at least :math:`\delta |\lambda| / \sqrt 2`
+  apart in the complex plane). Without it the pairs of a smooth table gathered at one place
+  and IPOPT failed (Goland strip wing, 6 pairs).
+* Pairs that would be real poles (``split_pairs``, the ``ms-complex`` formulation): a pair
+  whose two poles are real cannot be reached from :math:`\omega > 0`; on a smooth
+  (Theodorsen) table each pair ends near :math:`\omega = (\delta/2)|\sigma|` with a far
+  worse J than real poles. Overdamped pairs (:math:`\omega < |\sigma|`) of the best start are
+  therefore refitted as two real poles each, kept when J is lower (:func:`_split_pairs`),
+  first from the screened iterate (the pair layout is then not continued) and again after
+  convergence: the layout of real poles and pairs is the fit's choice, up to ``complex_pairs``
+  pairs.
 * Starts, in this order: continuation from a model with n_p - 1 poles (``initial``), the
   user's ``initial_poles``, log-spaced poles over the tabulated k range, a Roger fit whose
   lag matrices are truncated by SVD (real poles only), poles relocated by a
@@ -89,8 +102,10 @@ _DAMPING = 1e-12
 _AGREE = 1e-5  # two starts agree when their J differ by less than this, relative,
 _TIE = 1e-8  # J of two starts closer than this (relative) are a tie: the earlier start is kept
 _EXACT = 1e-9  # or by less than this fraction of J without lags (exact data: J at rounding level)
+#: pairs are ordered by omega + _PAIR_WEIGHT |sigma| (the 1-norm of sigma + i omega) and kept apart by its ratio
+_PAIR_WEIGHT = 1.0
 _NLS_ONLY = ("initial", "complex_pairs", "pole_separation", "max_iter", "tol", "start_sweeps", "ipopt_options",
-             "hessian", "screen_iterations")
+             "hessian", "screen_iterations", "split_pairs")
 _ALS_ONLY = ("als_iterations",)
 
 
@@ -143,8 +158,9 @@ class _NLSProblem:
     The unknowns are x = [theta / k_ref, vec D (row-major)]; real poles are bounded and kept
     ordered and apart by linear constraints, pairs have sigma bounded like the real poles,
     omega in [1e-3 |r_hi|, |r_lo|] and :math:`\omega \ge (\delta / 2) |\sigma|` (the two poles of a
-    pair apart like real poles). A :meth:`MSCost.gauge` penalty fixes the scale of the
-    columns of D, which the reduced cost leaves free.
+    pair apart like real poles), and are ordered by :math:`\omega + |\sigma|` descending with
+    the ratio 1 + delta between neighbours (different pairs apart). A :meth:`MSCost.gauge`
+    penalty fixes the scale of the columns of D, which the reduced cost leaves free.
     """
 
     def __init__(self, data, layout, bounds, max_iter, tol, ipopt_options=None, separation=0.0, gauge=1e-2,
@@ -156,13 +172,20 @@ class _NLSProblem:
         self.kref = float(np.max(np.abs(data.k)))
         nth, m, npp = layout.n_theta, data.m, layout.n_p
         self.nx = nx = nth + m * npp
-        nr = layout.n_real
-        A = np.zeros((max(nr - 1, 0) + layout.n_pairs, nx))
+        nr, npair = layout.n_real, layout.n_pairs
+        A = np.zeros((max(nr - 1, 0) + npair + max(npair - 1, 0), nx))
         for l in range(nr - 1):  # (1 + delta) r_{l+1} - r_l >= 0: ascending, |r_l| >= (1 + delta) |r_{l+1}|
             A[l, l], A[l, l + 1] = -1.0, 1.0 + self.separation
-        for k in range(layout.n_pairs):  # omega + (delta / 2) sigma >= 0: the two poles of a pair kept apart too
+        row = max(nr - 1, 0)
+        for k in range(npair):  # omega + (delta / 2) sigma >= 0: the two poles of a pair kept apart too
             j = nr + 2 * k
-            A[max(nr - 1, 0) + k, j], A[max(nr - 1, 0) + k, j + 1] = 0.5 * self.separation, 1.0
+            A[row + k, j], A[row + k, j + 1] = 0.5 * self.separation, 1.0
+        row += npair
+        g = _PAIR_WEIGHT
+        for k in range(npair - 1):  # pairs by omega - g sigma descending, apart by the ratio 1 + delta
+            j = nr + 2 * k
+            A[row + k, j:j + 2] = -g, 1.0
+            A[row + k, j + 2:j + 4] = g * (1.0 + self.separation), -(1.0 + self.separation)
         self.lbx, self.ubx = np.full(nx, -np.inf), np.full(nx, np.inf)
         lo, hi = bounds[0] / self.kref, bounds[1] / self.kref
         self.lbx[:nr], self.ubx[:nr] = lo, hi
@@ -231,12 +254,37 @@ class _NLSProblem:
         if r.size and r[0] < self.bounds[0]:  # too many poles for the interval: pack them from the lower bound
             r = np.minimum(self.bounds[0] / ratio ** np.arange(r.size), self.bounds[1])
         theta[:nr] = r
-        theta[nr + 1::2] = np.maximum(theta[nr + 1::2], 0.5 * self.separation * np.abs(theta[nr::2]))
-        perm = np.r_[order, np.arange(nr, lay.n_states)]
+        theta[nr:], pair_order = self._feasible_pairs(theta[nr:])
+        perm = np.r_[order, (nr + 2 * pair_order[:, None] + np.arange(2)).ravel()].astype(int)
         if lay.complex:
             perm = np.r_[perm, perm + lay.n_states]
         x = np.clip(np.concatenate([theta / self.kref, D[:, perm].ravel()]), self.lbx, self.ubx)
         return self.split(x)
+
+    def _feasible_pairs(self, pairs):
+        """Pairs (sigma, omega, ...) inside their bounds, omega >= (delta / 2) |sigma|, sorted by
+        omega + |sigma| descending and spread to the ratio 1 + delta (from the slowest
+        pair outwards, each scaled at constant angle); returns them and the order taken."""
+        P = np.array(pairs, dtype=float).reshape(-1, 2)
+        if P.size == 0:
+            return P.ravel(), np.zeros(0, dtype=int)
+        lo, hi = self.bounds
+        wlo, whi = self.lbx[self.layout.n_real + 1] * self.kref, self.ubx[self.layout.n_real + 1] * self.kref
+        P[:, 0] = np.clip(P[:, 0], lo, hi)
+        P[:, 1] = np.clip(np.maximum(P[:, 1], 0.5 * self.separation * np.abs(P[:, 0])), wlo, whi)
+        g = _PAIR_WEIGHT
+        order = np.argsort(g * P[:, 0] - P[:, 1])  # descending omega - g sigma
+        P = P[order]
+        ratio = 1.0 + self.separation
+        for k in range(P.shape[0] - 2, -1, -1):
+            need = ratio * (P[k + 1, 1] - g * P[k + 1, 0])
+            have = P[k, 1] - g * P[k, 0]
+            if have < need:
+                P[k] *= need / have
+        if P[0, 0] < lo or P[0, 1] > whi:  # too many pairs for the bounds: packed on omega = (delta / 2) |sigma|
+            sig = lo / ratio ** np.arange(P.shape[0])
+            P = np.stack([sig, np.maximum(0.5 * self.separation * np.abs(sig), wlo)], axis=1)
+        return P.ravel(), order
 
     def solve(self, theta, D, max_iter=None):
         """One IPOPT run from (theta, D); returns (theta, D, E, stats) with the poles inside the bounds.
@@ -284,6 +332,59 @@ def _normalise_columns(D, layout):
         if nrm > 0:
             D[:, cols] /= nrm
     return D
+
+
+def _split_pairs(best, layout, make_problem, sweeps, separation):
+    """Overdamped pairs of the best fit refitted as real poles while that lowers J.
+
+    A pair closer to the real axis than to the imaginary one (omega < |sigma|) may want to be
+    two real poles, which its parameters cannot reach (it ends near its bound
+    omega = (delta / 2) |sigma|). All such pairs, or if that does not lower J the most damped
+    one alone, become two real poles each (sigma -+ max(omega, (delta / 2) |sigma|); D and E by
+    ``sweeps`` sweeps from the pair's columns) and IPOPT runs from there in the new layout.
+    Returns (best, layout, the runs of the refits).
+    """
+    runs = []
+    while layout.n_pairs:
+        J, theta, D, _, _ = best
+        nr = layout.n_real
+        sig, om = theta[nr::2], theta[nr + 1::2]
+        over = np.flatnonzero(om < np.abs(sig))
+        over = over[np.argsort(om[over] / np.abs(sig[over]))]  # most damped first
+        tries = [over] + ([over[:1]] if over.size > 1 else [])
+        for split in tries if over.size else ():
+            st, new, theta1, D1, E1 = _split_run(theta, D, layout, split, make_problem, sweeps, separation)
+            runs.append(st)
+            log.info("MS-NLS %d pair(s) split into real poles: J = %.6e (was %.6e), IPOPT %s in %d iterations",
+                     split.size, st["J"], J, st["status"], st["iterations"])
+            if _lower(st["J"], J):
+                best, layout = (st["J"], theta1, D1, E1, st), new
+                break
+        else:
+            break
+    return best, layout, runs
+
+
+def _split_run(theta, D, layout, split, make_problem, sweeps, separation):
+    """One refit with the pairs ``split`` (indices among the pairs) as two real poles each."""
+    nr, n = layout.n_real, layout.n_states
+    sig, om = theta[nr::2], theta[nr + 1::2]
+    keep = np.setdiff1d(np.arange(layout.n_pairs), split)
+    new = PoleLayout(nr + 2 * split.size, layout.n_pairs - split.size, layout.complex)
+    cols = np.r_[np.arange(nr), [nr + 2 * k + t for k in split for t in (0, 1)],
+                 [nr + 2 * k + t for k in keep for t in (0, 1)]].astype(int)
+    if layout.complex:
+        cols = np.r_[cols, cols + n]
+    half = np.maximum(om, 0.5 * separation * np.abs(sig))
+    real = np.r_[theta[:nr], np.ravel([(sig[k] - half[k], sig[k] + half[k]) for k in split])]
+    theta0 = np.r_[real, np.ravel([theta[nr + 2 * k:nr + 2 * k + 2] for k in keep])]
+    problem = make_problem(new)
+    t0 = time.perf_counter()
+    theta0, D0 = problem.feasible(theta0, D[:, cols])
+    D0 = problem.cost.sweeps(theta0, D0, sweeps)[0]
+    theta1, D1, E1, st = problem.solve(theta0, D0)
+    st.update(start=f"split {split.size} pair(s)", time=time.perf_counter() - t0, build_time=problem.build_time)
+    return st, new, theta1, D1, E1
 
 
 # ------------------------------------------------------------------ starts
@@ -564,7 +665,7 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
                       match_steady=True, initial_poles=None, initial=None, complex_coefficients=None,
                       complex_pairs=0, pole_separation=0.3, max_iter=1000, tol=1e-14, als_iterations=300,
                       start_sweeps=10, ipopt_options=None, hessian="gauss-newton", normalisation="modal",
-                      backward_table=None, screen_iterations=30):
+                      backward_table=None, screen_iterations=30, split_pairs=False):
     r"""Fit Karpel's minimum-state form with n_p auxiliary states shared by all elements.
 
     Parameters
@@ -607,9 +708,17 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
         :math:`\sigma < 0` by its bounds); the rest are real poles.
     pole_separation : float
         NLS: the real poles are kept ordered with :math:`|r_l| / |r_{l+1}| \ge 1 +`
-        ``pole_separation`` (linear constraints). Poles that coalesce (a multiple pole,
-        which the minimum-state form can only approach with diverging D and E) make the
-        problem ill-conditioned; 0 allows them.
+        ``pole_separation`` (linear constraints), the pairs with
+        :math:`(\omega_k + |\sigma_k|) / (\omega_{k+1} + |\sigma_{k+1}|) \ge 1 +` ``pole_separation``
+        and :math:`\omega_k \ge` ``pole_separation`` :math:`|\sigma_k| / 2`. Poles that coalesce (a
+        multiple pole, which the minimum-state form can only approach with diverging D and
+        E) make the problem ill-conditioned; 0 allows them.
+    split_pairs : bool
+        NLS with ``complex_pairs``: overdamped pairs (:math:`\omega < |\sigma|`) of the best
+        start are refitted as two real poles each and kept so when J is lower, so that
+        ``complex_pairs`` is the largest number of pairs (``fit_info["complex_pairs"]`` says
+        how many the fit kept); the default keeps exactly ``complex_pairs`` pairs. The
+        ``"ms-complex"`` formulation sets it.
     max_iter, tol : int, float
         IPOPT iteration limit and tolerance (on J^2 normalised by its value without lags).
     ipopt_options : dict, optional
@@ -638,6 +747,7 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
     -------
     rfa.MinimumStateModel
         ``fit_info``: method, status (IPOPT return status of the kept start), converged,
+        complex_pairs (of the model: fewer than asked when ``split_pairs`` split some),
         J (Appendix A, as :func:`rfa.fit_error`), J_modal, the minimised J of the
         normalisation used (``J_modal`` or ``J_appendix_a``), restarts (start, J, status,
         iterations, time (start included) and ipopt_time of each; ``screened`` for starts stopped by the screening,
@@ -680,7 +790,7 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
                                    "pole_separation": pole_separation, "max_iter": max_iter, "tol": tol,
                                    "start_sweeps": start_sweeps, "ipopt_options": ipopt_options,
                                    "hessian": hessian, "als_iterations": als_iterations,
-                                   "screen_iterations": screen_iterations})
+                                   "screen_iterations": screen_iterations, "split_pairs": split_pairs})
     complex_pairs = _check_int("complex_pairs", complex_pairs, 0)
     if 2 * complex_pairs > n_poles:
         raise ValueError(f"complex_pairs = {complex_pairs} pairs need {2 * complex_pairs} states, more than "
@@ -724,6 +834,10 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
     nr = layout.n_real
     if nr > 1 and (1 + pole_separation) ** (nr - 1) > bounds[0] / bounds[1]:
         raise ValueError(f"{nr} poles separated by the ratio 1 + {pole_separation:g} do not fit inside "
+                         f"pole_bounds ({bounds[0]:g}, {bounds[1]:g}): widen the bounds or lower pole_separation")
+    npair = layout.n_pairs
+    if npair > 1 and (1 + pole_separation) ** (npair - 1) > bounds[0] / bounds[1]:
+        raise ValueError(f"{npair} complex pairs separated by the ratio 1 + {pole_separation:g} do not fit inside "
                          f"pole_bounds ({bounds[0]:g}, {bounds[1]:g}): widen the bounds or lower pole_separation")
     if screen_iterations is not None:
         screen_iterations = _check_int("screen_iterations", screen_iterations, 1)
@@ -779,6 +893,21 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
         if Js.size > 1 and Js[1] - Js[0] <= _AGREE * Js[0] + _EXACT * np.sqrt(cost.f0):
             screened = None
             break  # the best J has been reached twice
+    best_layout = layout
+
+    def problem_of(lay):
+        return _NLSProblem(data, lay, bounds, max_iter, tol, ipopt_options=ipopt_options, separation=pole_separation,
+                           hessian=hessian)
+
+    if split_pairs and screened is not None and layout.n_pairs:
+        # overdamped pairs of the screened start split first: when the split layout, run to convergence from
+        # its iterate, ends below it, the pairs are not continued (they would crawl towards the real axis)
+        cand, lay, split_runs = _split_pairs(screened, layout, problem_of, start_sweeps, pole_separation)
+        runs += split_runs
+        if lay is not layout:
+            screened = None
+            if best is None or _lower(cand[0], best[0]):
+                best, best_layout = cand, lay
     if screened is not None:
         theta, D, E, st = problem.resume(screened[4])
         st["start"] = screened[4]["start"]
@@ -786,7 +915,12 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
         log.info("MS-NLS start %s resumed: J = %.6e, IPOPT %s in %d iterations", st["start"], st["J"], st["status"],
                  st["iterations"])
         if best is None or _lower(st["J"], best[0]):
-            best = (st["J"], theta, D, E, st)
+            best, best_layout = (st["J"], theta, D, E, st), layout
+    if split_pairs:
+        best, best_layout, split_runs = _split_pairs(best, best_layout, problem_of, start_sweeps, pole_separation)
+        runs += split_runs
+    layout = best_layout
+    info["complex_pairs"] = layout.n_pairs
     for r in runs:
         for key in ("_x", "_lam_x", "_lam_g"):
             r.pop(key, None)

@@ -257,6 +257,7 @@ def _fit_ms_complex(table, n_states, *, previous=None, **options):
     from ._minimum_state import fit_minimum_state
 
     options.setdefault("complex_pairs", n_states // 2)
+    options.setdefault("split_pairs", True)
     return fit_minimum_state(table, n_states, method="nls", **options)
 
 
@@ -298,6 +299,8 @@ def _has_complex_pole_nls():
 if _has_complex_pole_nls():  # the NLS core with complex-conjugate pole pairs (Re r < 0 as constraints)
     register_formulation(Formulation(
         "ms-complex", "MS-NLS complex poles", _fit_ms_complex, "state", _one_per,
-        description="Karpel's minimum state with complex-conjugate pole pairs (n // 2 pairs by default, "
-                    "option complex_pairs), CasADi NLS with Re r < 0; one state per real pole, two per pair",
+        description="Karpel's minimum state with complex-conjugate pole pairs (up to n // 2 pairs by default, "
+                    "option complex_pairs; overdamped pairs split into real poles when that lowers J, "
+                    "split_pairs), CasADi NLS with Re r < 0, pairs kept apart; one state per real pole, "
+                    "two per pair",
         options=_ms_complex_options))

@@ -421,3 +421,84 @@ def test_complex_pole_pair_is_recovered_by_the_same_core():
     assert model.fit_info["J_modal"] < 1e-9
     lam = model.poles
     assert np.all(lam.real < 0)
+
+
+def _pair_model(m, pairs, seed):
+    """A real minimum-state model with the complex-conjugate pairs ``pairs`` (sigma + i omega) only."""
+    rng = np.random.default_rng(seed)
+    n = 2 * len(pairs)
+    R = np.zeros((n, n))
+    for i, p in enumerate(pairs):
+        R[2 * i:2 * i + 2, 2 * i:2 * i + 2] = [[p.real, p.imag], [-p.imag, p.real]]
+    return rfa.MinimumStateModel(rng.normal(size=(m, m)), rng.normal(size=(m, m)), 0.1 * rng.normal(size=(m, m)),
+                                 rng.normal(size=(m, n)), R, rng.normal(size=(n, m)), 1.0)
+
+
+def test_complex_pairs_are_kept_apart():
+    """Pairs ordered by |sigma| + omega with the ratio 1 + pole_separation, as real poles by |r|; 0 lets the
+    fit reach two close true pairs exactly."""
+    true = _pair_model(2, [-0.1 + 0.5j, -0.12 + 0.56j], seed=8)  # |sigma| + omega: 0.6 and 0.68
+    k = np.r_[0.0, np.linspace(0.02, 1.5, 30)]
+    tab = rfa.GAFTable(k, true(1j * k), 1.0)
+    model = rfa.fit_minimum_state(tab, 4, complex_pairs=2, restarts=2, pole_separation=0.3)
+    lam = model.poles[model.poles.imag > 0]
+    f = np.sort(lam.imag - lam.real)
+    assert model.fit_info["converged"] and f[1] / f[0] >= 1.3 * (1 - 1e-7)
+    assert np.all(lam.imag >= 0.15 * np.abs(lam.real) * (1 - 1e-7))  # the two poles of a pair apart too
+    loose = rfa.fit_minimum_state(tab, 4, complex_pairs=2, restarts=2, pole_separation=0.0)
+    np.testing.assert_allclose(np.sort_complex(loose.poles), np.sort_complex(true.poles), rtol=1e-6)
+    assert loose.fit_info["J_modal"] < 1e-9 < model.fit_info["J_modal"]
+
+
+def test_starts_with_coincident_pairs_are_made_feasible():
+    """The start of the NLS: pairs sorted by |sigma| + omega descending and spread to the ratio, their columns
+    of D moved with them (real poles first, sorted and spread as before)."""
+    from rfa._fitdata import FitData
+    from rfa._minimum_state import _NLSProblem
+    from rfa._ms_cost import PoleLayout
+
+    tab = rfa.GAFTable(np.linspace(0.0, 2.0, 12), np.ones((12, 2, 2)), 1.0)
+    layout = PoleLayout(1, 3)
+    problem = _NLSProblem(FitData(tab), layout, (-20.0, -0.05), 10, 1e-10, separation=0.3)
+    theta = np.array([-0.5, -0.2, 0.5, -0.2, 0.5, -0.4, 1.0])  # two equal pairs, then a faster one
+    D = np.arange(14.0).reshape(2, 7)
+    theta1, D1 = problem.feasible(theta, D)
+    P = theta1[1:].reshape(3, 2)
+    f = P[:, 1] - P[:, 0]
+    np.testing.assert_allclose(f, [1.4, 0.91, 0.7])  # the slowest kept, its twin scaled by 1.3, 1.4 already apart
+    np.testing.assert_allclose(P, [[-0.4, 1.0], [-0.26, 0.65], [-0.2, 0.5]])
+    np.testing.assert_array_equal(D1[:, :3], D[:, [0, 5, 6]])  # the fast pair's columns came first
+    with pytest.raises(ValueError, match="complex pairs separated by the ratio"):
+        rfa.fit_minimum_state(tab, 6, complex_pairs=3, pole_bounds=(-1.0, -0.7))
+
+
+def test_overdamped_pairs_become_real_poles():
+    """On the smooth Theodorsen table a pair would be two real poles: ms-complex (split_pairs) splits it and
+    reaches the real-pole fit's J; kept as a pair it stays near its bound omega = (delta / 2) |sigma|."""
+    tab = typical_section().gaf(np.r_[0.0, np.linspace(0.05, 1.5, 15)])
+    real = rfa.fit(tab, "ms", 2)
+    split = rfa.fit(tab, "ms-complex", 2)
+    pair = rfa.fit(tab, "ms-complex", 2, split_pairs=False)
+    assert not split.has_complex_poles and split.fit_info["complex_pairs"] == 0 and pair.has_complex_poles
+    assert split.fit_info["J_modal"] == pytest.approx(real.fit_info["J_modal"], rel=1e-6)
+    assert pair.fit_info["J_modal"] > 2 * split.fit_info["J_modal"]
+    assert any(r["start"].startswith("split") for r in split.fit_info["restarts"])
+    lam = pair.poles[pair.poles.imag > 0][0]
+    assert lam.imag < 0.2 * abs(lam.real)
+
+
+@pytest.mark.slow
+def test_complex_pairs_on_the_goland_strip_wing_converge():
+    """12 modes, 6 pairs: they coalesced at one place (IPOPT at its iteration limit) before the pairs were kept
+    apart; split into real poles, the fit is the real-pole one's."""
+    from flutter.cases import strip_wing
+
+    tab = strip_wing().gaf()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        pairs = rfa.fit(tab, "ms-complex", 12, restarts=1, split_pairs=False)
+        split = rfa.fit(tab, "ms-complex", 12, restarts=1)
+    lam = pairs.poles[pairs.poles.imag > 0]
+    f = np.sort(lam.imag - lam.real)
+    assert pairs.fit_info["converged"] and np.all(f[1:] / f[:-1] >= 1.3 * (1 - 1e-6))
+    assert split.fit_info["J_modal"] <= pairs.fit_info["J_modal"]
