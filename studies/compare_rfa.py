@@ -87,11 +87,13 @@ def cases(names=None):
     return out
 
 
-def plan(case_dict, quick=False):
+def plan(case_dict, quick=False, formulations=None):
     """Tasks {(case, formulation, size): kwargs} and the pairs not run, with the reason."""
     tasks, skipped = {}, []
     for name, c in case_dict.items():
         for fname, form in rfa.formulations().items():
+            if formulations is not None and fname not in formulations:
+                continue
             if not form.available():
                 skipped.append((name, fname, f"needs {', '.join(form.requires)} (extra {form.extra})"))
                 continue
@@ -214,6 +216,8 @@ def main(argv=None):
     parser.add_argument("--out", default="compare_rfa_out", help="output folder (created)")
     parser.add_argument("--cases", default=None, help=f"comma-separated subset of: {', '.join(SIZES)}")
     parser.add_argument("--quick", action="store_true", help="the smallest size of each formulation only")
+    parser.add_argument("--formulations", default=None,
+                        help=f"comma-separated subset of: {', '.join(rfa.formulations())} (default: all)")
     parser.add_argument("--scheduler", default=None,
                         help="Dask scheduler address, or 'serial'; default: a local cluster of processes")
     parser.add_argument("--workers", type=int, default=None)
@@ -223,8 +227,12 @@ def main(argv=None):
     names = None if args.cases is None else [n.strip() for n in args.cases.split(",")]
     if names is not None and set(names) - set(SIZES):
         parser.error(f"unknown cases {sorted(set(names) - set(SIZES))}; known: {', '.join(SIZES)}")
+    forms = None if args.formulations is None else [f.strip() for f in args.formulations.split(",")]
+    if forms is not None and set(forms) - set(rfa.formulations()):
+        parser.error(f"unknown formulations {sorted(set(forms) - set(rfa.formulations()))}; known: "
+                     f"{', '.join(rfa.formulations())}")
     case_dict = cases(names)
-    tasks, skipped = plan(case_dict, quick=args.quick)
+    tasks, skipped = plan(case_dict, quick=args.quick, formulations=forms)
     shared = {"cases": {n: {k: c[k] for k in ("table", "backward_table", "system", "speeds")}
                         for n, c in case_dict.items()}}
     t0 = time.perf_counter()
@@ -239,7 +247,7 @@ def main(argv=None):
     print_table(table, case_dict)
     for name, fname, why in skipped:
         print(f"not run: {fname} on {name}: {why}")
-    if "ms-complex" not in rfa.formulations():
+    if "ms-complex" not in rfa.formulations() and forms is None:
         print("not run: minimum state with complex poles: this rfa's NLS core has no complex-pole option yet")
     for J in (1e-2, 1e-3, 1e-4):
         for name, best in fewest_states(table, J).items():

@@ -283,7 +283,13 @@ def test_complex_pole_pairs_in_the_results_and_report(tmp_path):
     import rfa
 
     case = typical_section_case()
-    # one real pole gives J = 0.08: the selection goes on to two states, one complex pair
+    # a lightly damped resonance (-0.08 +- 0.7i) on the section's table: one real pole gives J = 2.4, so the
+    # selection goes on to two states, the pair at the resonance (ms-complex splits the overdamped pairs
+    # that the smooth Theodorsen table alone would give into real poles)
+    tab, s = case.table, 1j * case.table.k
+    resonance = s * 0.2 / ((s + 0.08) ** 2 + 0.49)
+    case.table = rfa.GAFTable(tab.k, tab.A + resonance[:, None, None] * np.abs(tab.A).max(axis=0), tab.reference_length,
+                              labels=tab.labels)
     case.formulation, case.max_states, case.tol = "ms-complex", 2, 0.05
     res = run_study([case], tmp_path, progress=False)[0]
     fit = res["fit"]
