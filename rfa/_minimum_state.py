@@ -105,7 +105,7 @@ _EXACT = 1e-9  # or by less than this fraction of J without lags (exact data: J 
 #: pairs are ordered by omega + _PAIR_WEIGHT |sigma| (the 1-norm of sigma + i omega) and kept apart by its ratio
 _PAIR_WEIGHT = 1.0
 _NLS_ONLY = ("initial", "complex_pairs", "pole_separation", "max_iter", "tol", "start_sweeps", "ipopt_options",
-             "hessian", "screen_iterations", "split_pairs")
+             "hessian", "screen_iterations", "split_pairs", "pair_damping")
 _ALS_ONLY = ("als_iterations",)
 
 
@@ -164,16 +164,18 @@ class _NLSProblem:
     """
 
     def __init__(self, data, layout, bounds, max_iter, tol, ipopt_options=None, separation=0.0, gauge=1e-2,
-                 hessian="gauss-newton", damping=_DAMPING):
+                 hessian="gauss-newton", damping=_DAMPING, pair_damping=0.0):
         self.data, self.layout, self.bounds, self.separation = data, layout, bounds, float(separation)
         self.hessian, self.damping = hessian, float(damping)
+        self.pair_damping = float(pair_damping)
         self.cost = MSCost(data, layout)
         self.gauge_weight = float(gauge)
         self.kref = float(np.max(np.abs(data.k)))
         nth, m, npp = layout.n_theta, data.m, layout.n_p
         self.nx = nx = nth + m * npp
         nr, npair = layout.n_real, layout.n_pairs
-        A = np.zeros((max(nr - 1, 0) + npair + max(npair - 1, 0), nx))
+        damped = npair if self.pair_damping > 0 else 0
+        A = np.zeros((max(nr - 1, 0) + npair + max(npair - 1, 0) + damped, nx))
         for l in range(nr - 1):  # (1 + delta) r_{l+1} - r_l >= 0: ascending, |r_l| >= (1 + delta) |r_{l+1}|
             A[l, l], A[l, l + 1] = -1.0, 1.0 + self.separation
         row = max(nr - 1, 0)
@@ -186,6 +188,10 @@ class _NLSProblem:
             j = nr + 2 * k
             A[row + k, j:j + 2] = -g, 1.0
             A[row + k, j + 2:j + 4] = g * (1.0 + self.separation), -(1.0 + self.separation)
+        row += max(npair - 1, 0)
+        for k in range(damped):  # damping ratio >= zeta_min: omega <= |sigma| sqrt(1 - zeta_min^2) / zeta_min
+            j = nr + 2 * k
+            A[row + k, j], A[row + k, j + 1] = -self._omega_per_sigma(), -1.0
         self.lbx, self.ubx = np.full(nx, -np.inf), np.full(nx, np.inf)
         lo, hi = bounds[0] / self.kref, bounds[1] / self.kref
         self.lbx[:nr], self.ubx[:nr] = lo, hi
@@ -261,6 +267,11 @@ class _NLSProblem:
         x = np.clip(np.concatenate([theta / self.kref, D[:, perm].ravel()]), self.lbx, self.ubx)
         return self.split(x)
 
+    def _omega_per_sigma(self):
+        """Largest omega / |sigma| of a pair: that of the damping ratio ``pair_damping`` (inf without one)."""
+        z = self.pair_damping
+        return np.sqrt(1.0 - z * z) / z if z > 0 else np.inf
+
     def _feasible_pairs(self, pairs):
         """Pairs (sigma, omega, ...) inside their bounds, omega >= (delta / 2) |sigma|, sorted by
         omega + |sigma| descending and spread to the ratio 1 + delta (from the slowest
@@ -271,7 +282,8 @@ class _NLSProblem:
         lo, hi = self.bounds
         wlo, whi = self.lbx[self.layout.n_real + 1] * self.kref, self.ubx[self.layout.n_real + 1] * self.kref
         P[:, 0] = np.clip(P[:, 0], lo, hi)
-        P[:, 1] = np.clip(np.maximum(P[:, 1], 0.5 * self.separation * np.abs(P[:, 0])), wlo, whi)
+        P[:, 1] = np.clip(np.clip(P[:, 1], 0.5 * self.separation * np.abs(P[:, 0]),
+                                  self._omega_per_sigma() * np.abs(P[:, 0])), wlo, whi)
         g = _PAIR_WEIGHT
         order = np.argsort(g * P[:, 0] - P[:, 1])  # descending omega - g sigma
         P = P[order]
@@ -665,7 +677,7 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
                       match_steady=True, initial_poles=None, initial=None, complex_coefficients=None,
                       complex_pairs=0, pole_separation=0.3, max_iter=1000, tol=1e-14, als_iterations=300,
                       start_sweeps=10, ipopt_options=None, hessian="gauss-newton", normalisation="modal",
-                      backward_table=None, screen_iterations=30, split_pairs=False):
+                      backward_table=None, screen_iterations=30, split_pairs=False, pair_damping=0.0):
     r"""Fit Karpel's minimum-state form with n_p auxiliary states shared by all elements.
 
     Parameters
@@ -686,7 +698,8 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
     screen_iterations : int or None
         NLS with several starts: IPOPT iterations of each start before only the best start
         that has not converged is continued (to ``max_iter`` in all); None runs every
-        start to convergence.
+        start to convergence. With ``split_pairs`` a single start with pairs is screened
+        too (its overdamped pairs are split from the screened iterate first).
     seed : int
         Seed of the random starts.
     pole_bounds : (float, float), optional
@@ -719,6 +732,13 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
         ``complex_pairs`` is the largest number of pairs (``fit_info["complex_pairs"]`` says
         how many the fit kept); the default keeps exactly ``complex_pairs`` pairs. The
         ``"ms-complex"`` formulation sets it.
+    pair_damping : float
+        NLS: smallest damping ratio :math:`\zeta = |\sigma| / |\lambda|` of the pairs (linear
+        constraints :math:`\omega \le |\sigma| \sqrt{1 - \zeta^2} / \zeta`); default 0, none. A
+        table with a square-root cusp (an acoustic cut-on of a compressible cascade) draws a
+        nearly undamped pair onto it, whose state-space root then crosses and takes over a
+        structural branch near the speed where their frequencies meet; a floor such as 0.05
+        keeps the lag roots apart from the lightly damped structural ones.
     max_iter, tol : int, float
         IPOPT iteration limit and tolerance (on J^2 normalised by its value without lags).
     ipopt_options : dict, optional
@@ -790,7 +810,8 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
                                    "pole_separation": pole_separation, "max_iter": max_iter, "tol": tol,
                                    "start_sweeps": start_sweeps, "ipopt_options": ipopt_options,
                                    "hessian": hessian, "als_iterations": als_iterations,
-                                   "screen_iterations": screen_iterations, "split_pairs": split_pairs})
+                                   "screen_iterations": screen_iterations, "split_pairs": split_pairs,
+                                   "pair_damping": pair_damping})
     complex_pairs = _check_int("complex_pairs", complex_pairs, 0)
     if 2 * complex_pairs > n_poles:
         raise ValueError(f"complex_pairs = {complex_pairs} pairs need {2 * complex_pairs} states, more than "
@@ -839,13 +860,17 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
     if npair > 1 and (1 + pole_separation) ** (npair - 1) > bounds[0] / bounds[1]:
         raise ValueError(f"{npair} complex pairs separated by the ratio 1 + {pole_separation:g} do not fit inside "
                          f"pole_bounds ({bounds[0]:g}, {bounds[1]:g}): widen the bounds or lower pole_separation")
+    if not (isinstance(pair_damping, (int, float, np.floating, np.integer)) and not isinstance(pair_damping, bool)
+            and 0 <= pair_damping < 1 / np.hypot(1.0, 0.5 * pole_separation)):
+        raise ValueError(f"pair_damping must be a damping ratio 0 <= zeta < {1 / np.hypot(1.0, 0.5 * pole_separation):.4g} "
+                         f"(pairs keep omega >= pole_separation |sigma| / 2), got {pair_damping!r}")
     if screen_iterations is not None:
         screen_iterations = _check_int("screen_iterations", screen_iterations, 1)
     info["options"].update(max_iter=max_iter, tol=tol, start_sweeps=start_sweeps, pole_separation=pole_separation,
                            ipopt_options=dict(ipopt_options or {}), hessian=hessian,
-                           screen_iterations=screen_iterations)
+                           screen_iterations=screen_iterations, split_pairs=split_pairs, pair_damping=pair_damping)
     problem = _NLSProblem(data, layout, bounds, max_iter, tol, ipopt_options=ipopt_options,
-                          separation=pole_separation, hessian=hessian)
+                          separation=pole_separation, hessian=hessian, pair_damping=pair_damping)
     cost = problem.cost
 
     def swept(theta, D0=None):
@@ -873,7 +898,9 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
     while len(starts) < restarts:
         starts.append(("random", lambda: swept(_random_theta(data, layout, bounds, rng))))
     starts = starts[:max(restarts, 1 + (initial is not None) + (theta_init is not None))]
-    screen = None if len(starts) == 1 or screen_iterations is None else screen_iterations
+    # one start is screened too when its pairs may split (the split is tried from the screened iterate first)
+    single = len(starts) == 1 and not (split_pairs and layout.n_pairs)
+    screen = None if single or screen_iterations is None else screen_iterations
     best, runs, screened = None, [], None
     for name, make in starts:
         ts = time.perf_counter()
@@ -897,7 +924,7 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
 
     def problem_of(lay):
         return _NLSProblem(data, lay, bounds, max_iter, tol, ipopt_options=ipopt_options, separation=pole_separation,
-                           hessian=hessian)
+                           hessian=hessian, pair_damping=pair_damping)
 
     if split_pairs and screened is not None and layout.n_pairs:
         # overdamped pairs of the screened start split first: when the split layout, run to convergence from

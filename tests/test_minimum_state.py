@@ -502,3 +502,20 @@ def test_complex_pairs_on_the_goland_strip_wing_converge():
     f = np.sort(lam.imag - lam.real)
     assert pairs.fit_info["converged"] and np.all(f[1:] / f[:-1] >= 1.3 * (1 - 1e-6))
     assert split.fit_info["J_modal"] <= pairs.fit_info["J_modal"]
+
+
+def test_pair_damping_floor():
+    """pair_damping: the pairs' damping ratio |sigma| / |lambda| held at or above the floor (a pair at
+    zeta = 0.02 is fitted at 0.05, on the bound); without it the true pair is recovered."""
+    true = _pair_model(2, [-0.014 + 0.7j], seed=2)  # zeta = 0.02
+    k = np.r_[0.0, np.linspace(0.02, 1.5, 40)]
+    tab = rfa.GAFTable(k, true(1j * k), 1.0)
+    free = rfa.fit_minimum_state(tab, 2, complex_pairs=1, restarts=2)
+    np.testing.assert_allclose(np.sort_complex(free.poles), np.sort_complex(true.poles), rtol=1e-8)
+    floor = rfa.fit_minimum_state(tab, 2, complex_pairs=1, restarts=2, pair_damping=0.05, hessian="exact")
+    lam = floor.poles[floor.poles.imag > 0][0]
+    assert floor.fit_info["converged"] and -lam.real / abs(lam) == pytest.approx(0.05, rel=1e-6)
+    assert floor.fit_info["J_modal"] > 0.1 and abs(lam.imag - 0.7) < 0.01
+    for bad in (0.995, -0.1, "0.05", True):
+        with pytest.raises(ValueError, match="pair_damping"):
+            rfa.fit_minimum_state(tab, 2, complex_pairs=1, pair_damping=bad)

@@ -291,6 +291,7 @@ def test_complex_pole_pairs_in_the_results_and_report(tmp_path):
     case.table = rfa.GAFTable(tab.k, tab.A + resonance[:, None, None] * np.abs(tab.A).max(axis=0), tab.reference_length,
                               labels=tab.labels)
     case.formulation, case.max_states, case.tol = "ms-complex", 2, 0.05
+    case.fit_options = {"pair_damping": 0.2}  # the case's fit options reach the fits: the pair's zeta 0.11 -> 0.2
     res = run_study([case], tmp_path, progress=False)[0]
     fit = res["fit"]
     assert fit["method"] == "ms-complex" and fit["formulation"] == "MS-NLS complex poles"
@@ -302,6 +303,7 @@ def test_complex_pole_pairs_in_the_results_and_report(tmp_path):
     got = np.sort_complex(np.array([complex(*p) for p in on_disk]))
     np.testing.assert_allclose(got, np.sort_complex(np.asarray(model.poles, dtype=complex)), rtol=1e-12)
     assert got[0] == pytest.approx(np.conj(got[1]))
+    assert -got[0].real / abs(got[0]) == pytest.approx(0.2, rel=1e-6)
     text = (tmp_path / "report.md").read_text()
     re_, im = on_disk[0]
     assert f"{re_:.4g} {'+' if im >= 0 else '-'} {abs(im):.4g}i" in text

@@ -101,18 +101,22 @@ def compressor_row_cases(phase_numbers=(0, 1), mach=0.0, *, deferred=False, form
     pairs, up to 10 states, the cases' default tables of 16 k up to 4.55): the strips' duct
     modes cut on inside the k band of the blade's roots (k = 0.30-3.03 over 100-250 m/s).
     At phase number 0 only the modes +-1 do, from k = 2.95 (the tip strip) to 4.38, above
-    every root but the 1T's below 103 m/s: 10 states give J = 0.011 and the three methods
-    and the time response agree (time against state space 0.02 % in frequency, 0.08 % in
-    damping). At phase number 1 the forward mode 0 cuts on at k = 0.13-0.44 and the backward
-    one (phase number N - 1) at k = 0.35-0.87, right across the 1F roots (k = 0.45 at the
-    nominal 166 m/s), and again from k = 2.8: ten strips put twenty square-root cusps there.
-    Ten states leave J = 0.16 (real poles, eight: J = 1.07); the state space then loses the
-    1T branch to a lightly damped aerodynamic pair (615 Hz) and its 1F damping is 6 % off
-    double scanning. On the table cut at the first k above the roots' (3.57), 16 states
-    with three starts still left J = 0.016, after 85 s for that size alone. The run takes
-    26 s wall, 39 s CPU at load 1.2 (99 s at load 6-9), against the main job's budget of
-    20 s: a compressible main job needs fits of the acoustic resonances that this form does
-    not give in that time.
+    every root but the 1T's below 103 m/s. At phase number 1 the forward mode 0 cuts on at
+    k = 0.13-0.44 and the backward one (phase number N - 1) at k = 0.35-0.87, right across
+    the 1F roots (k = 0.45 at the nominal 166 m/s), and again from k = 2.8: ten strips put
+    twenty square-root cusps there. A rational fit draws a nearly undamped pair onto such a
+    cusp (k = 2.78, damping ratio 0.028 with 10 states), whose state-space root meets the 1T
+    near 108 m/s and takes its branch over (615 Hz at 166 m/s instead of 399 Hz); the pairs
+    of the compressible cases' fits therefore keep a damping ratio of at least
+    :data:`PAIR_DAMPING` (``pair_damping`` of :func:`rfa.fit_minimum_state`). With it
+    (2026-12-16), phase number 0: 10 states, J = 0.022; phase number 1: 10 states, J = 0.20
+    (the selection's J <= 0.01 is not reached), every branch kept, and at 166 m/s the state
+    space, the fixed point and the time response agree with double scanning to 0.06 % in
+    frequency and 4.5 % in damping (0.9 % at phase number 0; the fixed point's backward 1F does
+    not converge above 152 m/s, flagged); along the speed range the damping is up to 20 % off
+    where a root crosses a cut-on k (1T near 112 m/s, backward 1F near 205 m/s). The run takes
+    151 s wall, 82 s CPU at load 6.4 (the main job's Mach 0 run: see the README), against the
+    main job's budget of 20 s.
     """
     phase_numbers = [int(n) for n in phase_numbers]
     formulation = formulation or ("ms" if mach == 0 else "ms-complex")
@@ -148,6 +152,9 @@ def compressor_row_cases(phase_numbers=(0, 1), mach=0.0, *, deferred=False, form
             nominal_velocity=row.nominal_speed,
             max_states=max_states,
             formulation=formulation,
+            # the pairs a cusp of an acoustic cut-on draws would be nearly undamped lag roots that take over
+            # the 1T branch of the state space where their frequencies meet (phase number 1, near 108 m/s)
+            fit_options={"pair_damping": PAIR_DAMPING} if formulation == "ms-complex" else {},
             tol=1e-2,
             units=SI_HZ,
             description=(
@@ -170,8 +177,11 @@ def compressor_row_cases(phase_numbers=(0, 1), mach=0.0, *, deferred=False, form
 
 _INCOMPRESSIBLE = (
     "incompressible; at the paper's inlet Mach number 0.5 the acoustic duct modes of phase number 1 cut on "
-    "across the k band of the 1F roots and no minimum-state model within the main job's time reaches J <= 0.01: "
-    "`flutter study compressor --mach 0.5` runs it, see the README")
+    "across the k band of the 1F roots, no minimum-state model within reach meets J <= 0.01 and the fits take "
+    "more than the main job's time: `flutter study compressor --mach 0.5` runs it, see the README")
+
+#: Smallest damping ratio of the complex pole pairs of the compressible compressor row's fits.
+PAIR_DAMPING = 0.05
 
 #: Blades of the study's compressor row (the paper's 22).
 _N_BLADES = 22

@@ -80,6 +80,9 @@ class StudyCase:
     velocity_unit, frequency_unit : str, optional
         The same as names ("m/s" with "Hz" or "rad/s"; "b omega_theta" with "omega_theta");
         set from ``units`` when not given.
+    fit_options : dict
+        Further options of the formulation's fit for the pole selection (for example
+        ``pair_damping`` of the compressible compressor row's complex pairs).
     restarts : int
         Starts per size of the pole selection (``restarts`` of :func:`rfa.fit_minimum_state`):
         1 runs the continuation from the previous size and log-spaced poles (real-pole
@@ -114,6 +117,7 @@ class StudyCase:
     velocity_unit: str | None = None
     frequency_unit: str | None = None
     restarts: int = 1
+    fit_options: dict = field(default_factory=dict)
     steps_per_period: int = 60
     periods: float = 40.0
     description: str = ""
@@ -457,7 +461,7 @@ def _selected_fit(case, form):
     """The smallest model with J <= ``case.tol`` (:func:`rfa.select_poles`): (model, fit record)."""
     table, back = case.table, case.backward_table
     selection = rfa.select_poles(table, formulation=form.name, max_states=case.max_states, tol=case.tol,
-                                 restarts=case.restarts, backward_table=back)
+                                 restarts=case.restarts, backward_table=back, **case.fit_options)
     model = selection.model
     if model is None:  # tolerance not met (select_poles warned): keep the best model, say so in the report
         model = min(selection.points, key=lambda pt: pt.J).model
