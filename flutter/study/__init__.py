@@ -112,11 +112,11 @@ def compressor_row_cases(phase_numbers=(0, 1), mach=0.0, *, deferred=False, form
     (2026-12-16), phase number 0: 10 states, J = 0.022; phase number 1: 10 states, J = 0.20
     (the selection's J <= 0.01 is not reached), every branch kept, and at 166 m/s the state
     space, the fixed point and the time response agree with double scanning to 0.06 % in
-    frequency and 4.5 % in damping (0.9 % at phase number 0; the fixed point's backward 1F does
+    frequency and 4.5 % in damping (0.8 % at phase number 0; the fixed point's backward 1F does
     not converge above 152 m/s, flagged); along the speed range the damping is up to 20 % off
     where a root crosses a cut-on k (1T near 112 m/s, backward 1F near 205 m/s). The run takes
-    151 s wall, 82 s CPU at load 6.4 (the main job's Mach 0 run: see the README), against the
-    main job's budget of 20 s.
+    84.5 s wall, 83 s CPU at load 1.5-3 (2.9 times the CPU of the main job's Mach 0 run),
+    against the main job's budget of 20 s.
     """
     phase_numbers = [int(n) for n in phase_numbers]
     formulation = formulation or ("ms" if mach == 0 else "ms-complex")
