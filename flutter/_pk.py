@@ -165,8 +165,9 @@ class _DoubleScanning:
         """
         p, q = self.p0, self.q0
         x2 = unit_columns(np.concatenate([q, p[None, :] * q], axis=0), axis=0).T
-        if (p == 0).any():
-            w, X = np.linalg.eig(self.companion(*self.matrices(np.array([float(V0)]), np.zeros(1)))[0])
+        H = self.companion(*self.matrices(np.array([float(V0)]), np.zeros(1)))[0] if (p == 0).any() else None
+        if H is not None and np.isfinite(H).all():  # not for complex-mode tables: A''(0) != 0 makes A''/k infinite
+            w, X = np.linalg.eig(H)
             p, x2 = start_rigid_branches(p, x2, self.direction, self.scale, w, unit_columns(X, axis=0),
                                          np.abs(w) * self.c / V0 <= ZERO_K)
             log.debug("rigid-body branches start at %s (quasi-steady, V = %g)", p[self.p0 == 0], V0)
