@@ -1,6 +1,7 @@
 """The main job on the typical section: report folder, and its numbers against independent references."""
 
 import json
+import warnings
 
 import numpy as np
 import pytest
@@ -125,10 +126,12 @@ def test_identified_modes_are_matched_by_frequency():
         damping = np.array([[0.1, 0.2], [0.3, np.nan]])
         amplitude = np.array([[1.0, 5.0], [2.0, np.nan]])
 
-    matched = _match_identified(Ident, np.array([1.0, 2.0, 7.0]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)  # a zero root (rigid plunge) divides by nothing
+        matched = _match_identified(Ident, np.array([1.0, 2.0, 7.0, 0.0]))
     assert matched[0] == (1.01, 0.3)  # the larger amplitude of the two signals
     assert matched[1] == (2.0, 0.2)
-    assert np.isnan(matched[2][0])
+    assert np.isnan(matched[2][0]) and np.isnan(matched[3][0])
 
 
 def test_a_failing_case_is_reported_and_the_others_kept(tmp_path):

@@ -248,6 +248,9 @@ def _match_identified(ident, branch_freq):
     amp = np.atleast_2d(ident.amplitude)
     out = []
     for w in branch_freq:
+        if w == 0:  # a real root (a free structure's zero root): nothing oscillates to identify
+            out.append((np.nan, np.nan))
+            continue
         rel = np.abs(f - w) / abs(w)
         cand = np.where(np.isfinite(rel) & (rel < 0.05), amp, -np.inf)
         if not np.isfinite(cand).any():
