@@ -33,7 +33,8 @@ from ._augmented import augmented_system, check_model
 from ._continuation import Refiner, Roots, sweep
 from ._results import NEUTRAL_RTOL, FlutterResult
 from ._system import AeroelasticSystem
-from ._tracking import ZERO_K, assign, check_velocities, travelling_directions, unit_columns, vacuum_branches
+from ._tracking import (ZERO_K, assign, check_velocities, start_rigid_branches, travelling_directions,
+                        unit_columns, vacuum_branches)
 
 __all__ = ["state_space_eigen"]
 
@@ -111,7 +112,38 @@ class _StateSpaceProblem:
         for f0, f1 in zip(fractions[:-1], fractions[1:]):
             w, Y, cost = self._follow(f0, f1, w, Y, V0)
             self.ambiguous0 |= cost > _MAX_COST
+        if (self.p0 == 0).any():
+            w, Y = self._rigid_start(V0, w, Y)
         return w, Y
+
+    def _rigid_start(self, V0, w, Y):
+        r"""The rigid-body branches (p = 0 in vacuo) matched at V0 from quasi-steady references.
+
+        The density homotopy cannot tell them apart: at zero density all their roots are 0. As
+        in p-k and the fixed point (:func:`flutter._tracking.start_rigid_branches`), the
+        references are the roots of the quasi-steady problem, Eq. 50 with G by its tangent at
+        p = 0 (:math:`G'(0) = -D_aR_a^{-1}E`), extended by their lag states
+        :math:`z = (pI - R_a)^{-1}E\,pq`; every branch is then matched again to the exact roots.
+        """
+        m, c = self.m, self.system.reference_length
+        aug = augmented_system(self.system, self.model, V0)
+        G1 = -aug.D_a @ np.linalg.solve(aug.R_a, aug.E) if aug.n_states else np.zeros((m, m))
+        Minv = np.linalg.inv(aug.M_star)
+        H = np.block([[np.zeros((m, m)), np.eye(m)], [-Minv @ aug.K_star, -Minv @ (aug.C_star + G1)]])
+        wq, Xq = np.linalg.eig(H)
+        p0, q0 = self.p0, self.q0
+        x0 = unit_columns(np.concatenate([q0, p0[None, :] * q0], axis=0), axis=0).T
+        pq, xq = start_rigid_branches(p0, x0, self.direction[:2 * m], self.scale, wq, unit_columns(Xq, axis=0),
+                                      np.abs(wq) * c / V0 <= ZERO_K)
+        rigid = np.flatnonzero(p0 == 0)
+        z = np.einsum("bsm,bm->bs", aug.lag_resolvent(pq[rigid]), xq[rigid, :m]) * pq[rigid, None]
+        pred, ref = w.copy(), Y.copy()
+        pred[rigid] = pq[rigid]
+        ref[rigid] = unit_columns(np.concatenate([xq[rigid], z], axis=1), axis=1)
+        W, YY = np.linalg.eig(self.first_order(V0))
+        wm, Xm, cost = self._match(W, unit_columns(YY, axis=0), pred, ref)
+        self.ambiguous0[rigid] = cost[rigid] > _MAX_COST
+        return wm, Xm
 
     def solve(self, V, branches, pred, xref):
         """All eigenvalues of the speeds of the rows (complete groups of all branches), matched to the branches."""

@@ -111,3 +111,21 @@ def test_ambiguous_tracking_is_flagged_not_hidden(roger_lstsq, monkeypatch):
         res = flutter.state_space_eigen(case.system, model, V)
     assert not res.converged.any()
     assert res.flutter_point() is None  # no flutter point from doubtful branches
+
+
+def test_rigid_branches_start_unambiguously_on_the_zero_root_and_the_short_period(free_section):
+    """The density homotopy cannot tell the free section's plunge from its pitch (both roots 0 at zero
+    density): the quasi-steady start does, without a tracking warning, and the branches are the fixed
+    point's (the same Eq. 49-50) and a zero root and the short period."""
+    import warnings
+
+    _, _, (system, table) = free_section  # in the section's own units, its two modes
+    model = rfa.fit_minimum_state(table, 4)
+    V = np.linspace(0.5, 2.0, 7)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        res = flutter.state_space_eigen(system, model, V)
+    ref = flutter.fixed_point(system, model, V)
+    assert res.converged.all()
+    np.testing.assert_allclose(res.eigenvalues[:, :2], ref.eigenvalues[:, :2], rtol=1e-8, atol=1e-10)
+    assert np.all(np.abs(res.eigenvalues[:, 0]) < 1e-8) and np.all(np.abs(res.eigenvalues[:, 1]) > 0.1)
