@@ -31,10 +31,10 @@ import numpy as np
 
 from ._augmented import augmented_system, check_model
 from ._continuation import Refiner, Roots, flag_duplicates, sweep
+from ._eigen import _StateSpaceProblem
 from ._pk import LOCAL_MIN_SIZE, _matvec, _solve
 from ._results import FlutterResult
-from ._tracking import (ZERO_K, check_velocities, direction_mask, select, start_rigid_branches, travelling_directions,
-                        unit_columns, vacuum_branches)
+from ._tracking import check_velocities, direction_mask, select, travelling_directions, unit_columns, vacuum_branches
 
 __all__ = ["fixed_point"]
 
@@ -116,23 +116,23 @@ class _FixedPointProblem:
 
     # ------------------------------------------------------------ speed-problem protocol
     def start(self, V0):
-        r"""In-vacuo roots and vectors; the rigid-body branches start on quasi-steady roots at V0.
+        """In-vacuo roots and vectors; the rigid-body branches start on the model's exact roots at V0.
 
-        The quasi-steady H is Eq. 50 with G(p) replaced by its tangent at p = 0,
-        :math:`G(p) \approx p\,G'(0) = -p\,D_aR_a^{-1}E` (the model's A(0) and A'(0), as in
-        p-k's H(0)); the exact eigenvalues would also hold the lag states' roots, which compete
-        for the rigid branches. See :func:`flutter._tracking.start_rigid_branches`.
+        Those of :func:`flutter.state_space_eigen`'s start (the same Eq. 49-50 in first-order
+        form): all 2m + n_s roots matched to the in-vacuo modes and the lag states, the rigid
+        branches from quasi-steady references. A quasi-steady start alone (G by its tangent at
+        p = 0) is poor when a lag is slower than the rigid roots, and the exact roots without
+        the lag branches would let a lag root take a rigid branch.
         """
-        p, q, m = self.p0, self.q0, self.m
+        p, q, m = self.p0.copy(), self.q0, self.m
         x2 = unit_columns(np.concatenate([q, p[None, :] * q], axis=0), axis=0).T
-        if (p == 0).any():
-            M_star, _, _, lag, B0, B1 = self._at(V0)[:6]
-            G1 = -(lag.DW / lag.lam[None, :]) @ lag.WE if lag.lam.size else np.zeros((m, m))
-            H = np.block([[np.zeros((m, m)), np.eye(m)], [B0, B1 - np.linalg.solve(M_star, G1)]])
-            w, X = np.linalg.eig(H)
-            p, x2 = start_rigid_branches(p, x2, self.direction, self.scale, w, unit_columns(X, axis=0),
-                                         np.abs(w) * self.system.reference_length / V0 <= ZERO_K)
-        return p.copy(), np.concatenate([x2, np.zeros((x2.shape[0], 2 * m), complex)], axis=1)
+        rigid = np.flatnonzero(p == 0)
+        if rigid.size:
+            d2, p2, q2, labels2 = vacuum_branches(self.system, both_directions=True)
+            w, Y = _StateSpaceProblem(self.system, self.model, d2, labels2, p2, q2, self.scale).start(V0)
+            # the branches are ordered alike: the m forward modes, then (complex systems) the m backward ones
+            p[rigid], x2[rigid] = w[rigid], unit_columns(Y[rigid, :2 * m], axis=-1)
+        return p, np.concatenate([x2, np.zeros((x2.shape[0], 2 * m), complex)], axis=1)
 
     def modes(self, X):
         return unit_columns(np.transpose(X[:, :, :self.m], (0, 2, 1)), axis=1)

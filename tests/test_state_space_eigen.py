@@ -115,8 +115,9 @@ def test_ambiguous_tracking_is_flagged_not_hidden(roger_lstsq, monkeypatch):
 
 def test_rigid_branches_start_unambiguously_on_the_zero_root_and_the_short_period(free_section):
     """The density homotopy cannot tell the free section's plunge from its pitch (both roots 0 at zero
-    density): the quasi-steady start does, without a tracking warning, and the branches are the fixed
-    point's (the same Eq. 49-50) and a zero root and the short period."""
+    density): the quasi-steady start does, without a tracking warning. The plunge stays on the exact zero
+    root, the pitch on the short period: the exact root nearest to the quasi-steady one of the model,
+    continued without a jump (p / V nearly constant: the rigid roots of a free body scale with V)."""
     import warnings
 
     _, _, (system, table) = free_section  # in the section's own units, its two modes
@@ -125,7 +126,10 @@ def test_rigid_branches_start_unambiguously_on_the_zero_root_and_the_short_perio
     with warnings.catch_warnings():
         warnings.simplefilter("error", RuntimeWarning)
         res = flutter.state_space_eigen(system, model, V)
-    ref = flutter.fixed_point(system, model, V)
     assert res.converged.all()
-    np.testing.assert_allclose(res.eigenvalues[:, :2], ref.eigenvalues[:, :2], rtol=1e-8, atol=1e-10)
-    assert np.all(np.abs(res.eigenvalues[:, 0]) < 1e-8) and np.all(np.abs(res.eigenvalues[:, 1]) > 0.1)
+    plunge, pitch = res.eigenvalues[:, 0], res.eigenvalues[:, 1]
+    assert np.all(np.abs(plunge) < 1e-8)
+    for v, p in zip(V, pitch):
+        exact = np.linalg.eigvals(flutter.augmented_system(system, model, v).first_order())
+        assert np.abs(exact - p).min() < 1e-10 and p.real < 0 and p.imag > 0.05
+    np.testing.assert_allclose(pitch / V, pitch[0] / V[0], rtol=0.05)
