@@ -207,6 +207,8 @@ class _FixedPointProblem:
                 act = act[~done & ok]
                 if act.size == 0:
                     break
+            none = rows[np.isnan(out_p[rows])]  # no admissible root at all (all taken): not converged, kept at the
+            out_p[none], out_x[none] = np.asarray(pred, complex)[none], xref[none]  # prediction, never NaN
             found[sp, b] = out_p[rows]
         return out_p, out_x, out_it, out_cv
 

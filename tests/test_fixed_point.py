@@ -120,3 +120,22 @@ def test_rigid_branches_follow_distinct_exact_roots(free_section):
         for j in (0, 1):
             assert np.abs(exact - res.eigenvalues[i, j]).min() <= 1e-8 * max(abs(res.eigenvalues[i, j]), 1.0)
     assert np.all(np.abs(res.eigenvalues[:, 0]) < 1e-8) and np.all(np.abs(res.eigenvalues[:, 1]) > 0.1)
+
+
+def test_a_branch_left_without_a_root_is_flagged_not_nan(free_section):
+    """Appendix B eliminates the roots earlier branches took (iii): a branch left with none at a speed keeps
+    its prediction and is flagged, instead of NaN that made the next speed's eigen-solve fail (LinAlgError;
+    seen on the free section, whose plunge iteration from p = 0 runs off the zero root)."""
+    import warnings
+
+    _, _, (system, table) = free_section
+    model = rfa.fit_minimum_state(table, 4)
+    V = np.linspace(0.5, 2.0, 7)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # what did not converge is said and flagged
+        res = flutter.fixed_point(system, model, V)
+    assert np.isfinite(res.eigenvalues).all()
+    for i, v in enumerate(V):
+        exact = np.linalg.eigvals(flutter.augmented_system(system, model, v).first_order())
+        for j in np.flatnonzero(res.converged[i]):
+            assert np.abs(exact - res.eigenvalues[i, j]).min() <= 1e-8 * max(abs(res.eigenvalues[i, j]), 1.0)
