@@ -100,6 +100,7 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from .checks import integer
 from ._error import fit_error
 from ._fitdata import FitData
 from ._table import GAFTable
@@ -1199,12 +1200,6 @@ def _size_step(scores):
     return int(np.clip(np.ceil(np.log(scores[-1]) / -np.log(r)), 1, 2))
 
 
-def _check_count(name, value, minimum):
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < minimum:
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    return int(value)
-
-
 # ------------------------------------------------------------------ public function
 def fit_for_flutter(table, system, speeds, *, formulation="ms", max_states=None, tol=0.005, damping_tol=0.1,
                     valid_damping=0.05, damping_floor=0.005, max_frequency=None, analysis=None, reference=None,
@@ -1333,9 +1328,9 @@ def fit_for_flutter(table, system, speeds, *, formulation="ms", max_states=None,
     m = table.n_modes
     if max_states is None:
         max_states = max(2 * m, 8) if form.states(1, m)[1] == 1 else form.states(4, m)[1]
-    max_states = _check_count("max_states", max_states, 1)
-    min_states = _check_count("min_states", min_states, 1)
-    max_reweights = _check_count("max_reweights", max_reweights, 0)
+    max_states = integer("max_states", max_states, 1)
+    min_states = integer("min_states", min_states, 1)
+    max_reweights = integer("max_reweights", max_reweights, 0)
     sizes = _sizes(form, m, min_states, max_states)
     if not sizes:
         raise ValueError(f"no {form.title} size has between min_states = {min_states} and max_states = {max_states} "

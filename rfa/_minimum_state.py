@@ -81,6 +81,7 @@ import warnings
 import numpy as np
 
 from . import _ipopt as ipopt
+from .checks import integer
 from ._als import als_fit, lag_values, polish_polynomial  # noqa: F401  (lag_values, polish_polynomial: former home)
 from ._fitdata import FitData, check_pole_bounds, lstsq, modal_scales, slow_poles
 from ._model import MinimumStateModel, state_resolvent
@@ -110,14 +111,6 @@ _ALS_ONLY = ("als_iterations",)
 
 
 # --------------------------------------------------------------------- helpers
-def _check_int(name, value, minimum):
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
-        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
-    if value < minimum:
-        raise ValueError(f"{name} must be >= {minimum}, got {value}")
-    return int(value)
-
-
 def _lower(J, best):
     """J lower than ``best`` by more than rounding (:data:`_TIE`, relative): ties keep the earlier start,
     so that the choice does not change with the units of the table."""
@@ -802,8 +795,8 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
     >>> round(float(model.poles[0]), 6)
     -0.4
     """
-    n_poles = _check_int("n_poles", n_poles, 1)
-    restarts = _check_int("restarts", restarts, 1)
+    n_poles = integer("n_poles", n_poles, 1)
+    restarts = integer("restarts", restarts, 1)
     if method not in ("nls", "als"):
         raise ValueError(f"method must be 'nls' or 'als', got {method!r}")
     _check_method_options(method, {"initial": initial, "complex_pairs": complex_pairs,
@@ -812,7 +805,7 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
                                    "hessian": hessian, "als_iterations": als_iterations,
                                    "screen_iterations": screen_iterations, "split_pairs": split_pairs,
                                    "pair_damping": pair_damping})
-    complex_pairs = _check_int("complex_pairs", complex_pairs, 0)
+    complex_pairs = integer("complex_pairs", complex_pairs, 0)
     if 2 * complex_pairs > n_poles:
         raise ValueError(f"complex_pairs = {complex_pairs} pairs need {2 * complex_pairs} states, more than "
                          f"n_poles = {n_poles}")
@@ -865,7 +858,7 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
         raise ValueError(f"pair_damping must be a damping ratio 0 <= zeta < {1 / np.hypot(1.0, 0.5 * pole_separation):.4g} "
                          f"(pairs keep omega >= pole_separation |sigma| / 2), got {pair_damping!r}")
     if screen_iterations is not None:
-        screen_iterations = _check_int("screen_iterations", screen_iterations, 1)
+        screen_iterations = integer("screen_iterations", screen_iterations, 1)
     info["options"].update(max_iter=max_iter, tol=tol, start_sweeps=start_sweeps, pole_separation=pole_separation,
                            ipopt_options=dict(ipopt_options or {}), hessian=hessian,
                            screen_iterations=screen_iterations, split_pairs=split_pairs, pair_damping=pair_damping)

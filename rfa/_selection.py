@@ -16,10 +16,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .checks import integer
 from ._error import fit_error
 from ._fitdata import FitData, TooFewDataError, check_pole_bounds
 from ._for_flutter import _criterion, _fit_normalisation, _fit_size, _sizes
-from ._minimum_state import _check_int
 from ._registry import get_formulation
 from ._roger_lags import optimize_roger_lags  # noqa: F401  (its former home)
 
@@ -189,8 +189,8 @@ def select_poles(table, formulation="ms", *, max_states=8, tol=1e-3, restarts=3,
     """
     form = get_formulation(formulation)
     formulation = form.name
-    max_states = _check_int("max_states", max_states, 1)
-    restarts = _check_int("restarts", restarts, 1)
+    max_states = integer("max_states", max_states, 1)
+    restarts = integer("restarts", restarts, 1)
     if not (np.isfinite(tol) and tol > 0):
         raise ValueError(f"tol must be a positive number (target J), got {tol!r}")
     form.check_options(fit_options)

@@ -124,7 +124,7 @@ def test_ipopt_failure_is_reported():
 
 def test_bad_input():
     tab, _ = _known(2, [-0.1, -0.5], nk=20)
-    with pytest.raises(ValueError, match="n_poles must be >= 1"):
+    with pytest.raises(ValueError, match="n_poles must be an integer >= 1"):
         rfa.fit_minimum_state(tab, 0)
     with pytest.raises(ValueError, match="n_poles must be an integer"):
         rfa.fit_minimum_state(tab, 2.0)
