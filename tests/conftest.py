@@ -1,5 +1,7 @@
 """Shared fixtures of the test suite (add fixtures; never remove one)."""
 
+import signal
+
 import numpy as np
 import pytest
 
@@ -44,6 +46,14 @@ def nastran_like():
     from flutter.cases import nastran_like_wing
 
     return nastran_like_wing()
+
+
+@pytest.fixture
+def default_sigint():
+    """Python's own SIGINT handler for the test (pytest run in a shell's background inherits SIG_IGN)."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
 
 
 @pytest.fixture(scope="session")

@@ -67,14 +67,6 @@ def test_sigint_inside_ipopt_raises_keyboard_interrupt():
     pytest.fail("the signal never landed inside IPOPT (CasADi printed no KeyboardInterruptException warning)")
 
 
-@pytest.fixture
-def default_sigint():
-    """Python's own SIGINT handler for the test (pytest run in a shell's background inherits SIG_IGN)."""
-    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
-    yield
-    signal.signal(signal.SIGINT, previous)
-
-
 def test_interruptible_reraises_what_the_handler_raised_and_restores_it(default_sigint):
     with pytest.raises(KeyboardInterrupt):
         with _ipopt.interruptible():

@@ -12,14 +12,6 @@ import pytest
 from flutter.parallel._local import sigint_deferred
 
 
-@pytest.fixture
-def default_sigint():
-    """Python's own SIGINT handler for the test (pytest run in a shell's background inherits SIG_IGN)."""
-    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
-    yield
-    signal.signal(signal.SIGINT, previous)
-
-
 def test_a_ctrl_c_inside_is_raised_at_the_end_of_the_block(default_sigint):
     steps = []
     with pytest.raises(KeyboardInterrupt):
