@@ -123,7 +123,8 @@ class _StateSpaceProblem:
         in p-k and the fixed point (:func:`flutter._tracking.start_rigid_branches`), the
         references are the roots of the quasi-steady problem, Eq. 50 with G by its tangent at
         p = 0 (:math:`G'(0) = -D_aR_a^{-1}E`), extended by their lag states
-        :math:`z = (pI - R_a)^{-1}E\,pq`; every branch is then matched again to the exact roots.
+        :math:`z = (pI - R_a)^{-1}E\,pq`; every branch is then matched again to the exact roots
+        ``w``, ``Y`` (rows: unit eigenvectors) that the homotopy ended on.
         """
         m, c = self.m, self.system.reference_length
         aug = augmented_system(self.system, self.model, V0)
@@ -140,8 +141,7 @@ class _StateSpaceProblem:
         pred, ref = w.copy(), Y.copy()
         pred[rigid] = pq[rigid]
         ref[rigid] = unit_columns(np.concatenate([xq[rigid], z], axis=1), axis=1)
-        W, YY = np.linalg.eig(self.first_order(V0))
-        wm, Xm, cost = self._match(W, unit_columns(YY, axis=0), pred, ref)
+        wm, Xm, cost = self._match(w, Y.T, pred, ref)  # the homotopy's last eigenpairs are those of V0
         self.ambiguous0[rigid] = cost[rigid] > _MAX_COST
         return wm, Xm
 
