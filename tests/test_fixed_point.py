@@ -122,20 +122,66 @@ def test_rigid_branches_follow_distinct_exact_roots(free_section):
     assert np.all(np.abs(res.eigenvalues[:, 0]) < 1e-8) and np.all(np.abs(res.eigenvalues[:, 1]) > 0.1)
 
 
-def test_a_branch_left_without_a_root_is_flagged_not_nan(free_section):
-    """Appendix B eliminates the roots earlier branches took (iii): a branch left with none at a speed keeps
-    its prediction and is flagged, instead of NaN that made the next speed's eigen-solve fail (LinAlgError;
-    seen on the free section, whose plunge iteration from p = 0 runs off the zero root)."""
+def test_plunge_keeps_its_zero_root(free_section):
+    """Free section (rigid plunge and pitch), 4-pole MS fit with a lag slower than the rigid roots: the plunge's
+    Appendix-B iteration started at its zero root stays there at every speed (it ran onto the short period in
+    14 iterations, leaving the pitch no admissible root: the zero root's Im p is rounding, of either sign), and
+    the pitch follows the short period; both exact roots of the augmented state space (Eq. 56)."""
     import warnings
 
     _, _, (system, table) = free_section
     model = rfa.fit_minimum_state(table, 4)
     V = np.linspace(0.5, 2.0, 7)
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", RuntimeWarning)  # what did not converge is said and flagged
+        warnings.simplefilter("error", RuntimeWarning)
         res = flutter.fixed_point(system, model, V)
-    assert np.isfinite(res.eigenvalues).all()
+    assert res.converged.all()
     for i, v in enumerate(V):
         exact = np.linalg.eigvals(flutter.augmented_system(system, model, v).first_order())
-        for j in np.flatnonzero(res.converged[i]):
+        for j in (0, 1):
             assert np.abs(exact - res.eigenvalues[i, j]).min() <= 1e-8 * max(abs(res.eigenvalues[i, j]), 1.0)
+    assert np.all(np.abs(res.eigenvalues[:, 0]) < 1e-8)
+    short = exact[np.argmax(exact.imag)]  # the short period (the only root with Im p > 0) at the last speed
+    assert abs(res.eigenvalues[-1, 1] - short) <= 1e-9 * abs(short)
+
+
+def _selected_eigenvalue(system, model, V, p_in, near):
+    """The eigenvalue nearest ``near`` of Eq. 50's H built at ``p_in`` (the lag part of A(s) held there), written
+    from the model's own A(s) = A0 + s A1 + s^2 A2 + lag(s) rather than the solver's matrices."""
+    m, c, qd = system.n_modes, system.reference_length, 0.5 * system.density * V**2
+    s = p_in * c / V
+    lag = model(np.array([s]))[0] - model.A0 - s * model.A1 - s**2 * model.A2
+    Ks, Cs = system.K + qd * model.A0 + qd * lag, system.C + qd * c / V * model.A1
+    Ms = system.M + qd * (c / V) ** 2 * model.A2
+    H = np.block([[np.zeros((m, m)), np.eye(m)], [-np.linalg.solve(Ms, Ks), -np.linalg.solve(Ms, Cs)]])
+    w = np.linalg.eigvals(H)
+    return w[np.argmin(np.abs(w - near))]
+
+
+def test_secant_step_converges_where_the_plain_iteration_is_repelled():
+    """A lightly damped lag pair below mode 2's root (like the acoustic cusps of the compressible compressor row):
+    from V = 1.2 the Appendix-B map p -> lambda(p) has |lambda'| > 1 at that root (checked by finite differences),
+    so the plain iteration cannot converge (flagged, with a warning); the secant step (v) converges to the exact
+    roots of the state space at every speed."""
+    system = flutter.AeroelasticSystem(np.diag([1.0, 2.25]), np.eye(2), reference_length=1.0, density=1.0)
+    w0, z = 1.3, 0.05
+    model = rfa.MinimumStateModel(0.1 * np.array([[0.0, 1.0], [0.0, 0.3]]), 0.2 * np.eye(2), np.zeros((2, 2)),
+                                  D=0.5 * np.array([[1.0, 0.3], [0.2, 0.5]]),
+                                  poles=np.array([[-z * w0, w0], [-w0, -z * w0]]),
+                                  E=np.array([[1.0, 0.5], [0.4, 1.0]]), reference_length=1.0)
+    V = np.linspace(0.3, 1.5, 13)
+    ss = flutter.state_space_eigen(system, model, V)
+    assert ss.converged.all()
+    p2 = ss.eigenvalues[:, 1]
+    h = 1e-6
+    slope = np.array([abs(_selected_eigenvalue(system, model, v, p + h, p) - _selected_eigenvalue(system, model, v, p - h, p))
+                      / (2 * h) for v, p in zip(V, p2)])
+    repelled = slope > 1.0
+    assert repelled[V >= 1.2 - 1e-9].all() and not repelled[V < 1.15].any()
+    with pytest.warns(RuntimeWarning, match="did not converge"):
+        plain = flutter.fixed_point(system, model, V, secant=False)
+    assert not plain.converged[repelled, 1].any() and plain.converged[~repelled].all()
+    fp = flutter.fixed_point(system, model, V)
+    assert fp.converged.all()
+    np.testing.assert_allclose(fp.eigenvalues, ss.eigenvalues, rtol=1e-10)
+    assert fp.iterations.max() <= 10
