@@ -226,6 +226,7 @@ def test_speed_one_point():
         (dict(gap_chord=1.0, stagger=-2.0), "stagger"),
         (dict(gap_chord=1.0, stagger=0.0, n_panels=1), "n_panels"),
         (dict(gap_chord=1.0, stagger=0.0, n_panels=51), "n_panels"),
+        (dict(gap_chord=1.0, stagger=0.0, n_panels=50.0), "n_panels must be an integer"),
     ],
 )
 def test_bad_geometry(kwargs, match):

@@ -276,7 +276,8 @@ def test_function_matches_class_and_bad_input():
     assert np.array_equal(C, D)
     for kwargs, match in [(dict(mach=1.0), "mach"), (dict(mach=-0.1), "mach"), (dict(mach="x"), "mach"),
                           (dict(mach=0.5, gap_chord=0.0), "gap_chord"), (dict(mach=0.5, stagger=2.0), "stagger"),
-                          (dict(mach=0.5, n_panels=41), "n_panels")]:
+                          (dict(mach=0.5, n_panels=41), "n_panels"),
+                          (dict(mach=0.5, n_panels=40.0), "n_panels must be an integer"), (dict(mach=True), "mach")]:
         args = dict(gap_chord=1.0, stagger=0.0) | kwargs
         with pytest.raises(ValueError, match=match):
             CompressibleCascade(**args)

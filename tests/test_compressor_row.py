@@ -188,3 +188,6 @@ def test_bad_mach():
     for bad in (1.0, -0.1, np.nan, "0.5", True):
         with pytest.raises(ValueError, match="mach"):
             compressor_row(mach=bad)
+    for bad in (200.0, 201, 0):
+        with pytest.raises(ValueError, match="n_panels"):
+            compressor_row(n_panels=bad)

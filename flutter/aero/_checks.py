@@ -12,6 +12,8 @@ def check_mach(mach, source):
 
     Every aerodynamic source of the package is subsonic (linearised potential flow).
     """
+    if isinstance(mach, (bool, str, bytes)):  # float() would take "0.5" and True
+        raise ValueError(f"mach must be a number in [0, 1), got {mach!r}")
     try:
         M = float(mach)
     except (TypeError, ValueError):

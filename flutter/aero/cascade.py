@@ -113,6 +113,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import lu_factor, lu_solve, matmul_toeplitz, solve_toeplitz
 
+from rfa.checks import integer
+
 from ._checks import check_reduced_frequencies
 
 __all__ = ["FlatPlateCascade", "cascade_coefficients", "reduce_phase_angle"]
@@ -248,11 +250,9 @@ class FlatPlateCascade:
     def __init__(self, gap_chord, stagger, *, n_panels=200, wake_chords=None, far_wake=True, extrapolate=True,
                  tol=1e-13):
         s_c, xi = _check_geometry(gap_chord, stagger)
-        if isinstance(n_panels, bool) or int(n_panels) != n_panels or n_panels < 2:
-            raise ValueError(f"n_panels must be an integer >= 2, got {n_panels!r}")
+        n = integer("n_panels", n_panels, 2)
         if not (0 < tol < 1e-3):
             raise ValueError(f"tol must be in (0, 1e-3), got {tol!r}")
-        n = int(n_panels)
         self.gap_chord, self.stagger, self.n_panels, self.far_wake, self.tol = s_c, xi, n, bool(far_wake), float(tol)
         self._s = 2.0 * s_c  # gap in semichords
         self._g = self._s * complex(np.sin(xi), np.cos(xi))  # gap vector as a complex number

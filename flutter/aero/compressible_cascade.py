@@ -185,6 +185,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.special import bernoulli, comb, digamma, zeta
 
+from rfa.checks import integer
+
 from ._checks import check_mach, check_reduced_frequencies
 from .cascade import _check_axis, _check_geometry, _solve_toeplitz, reduce_phase_angle
 
@@ -508,13 +510,11 @@ class CompressibleCascade:
     def __init__(self, gap_chord, stagger, mach, *, n_panels=200, extrapolate=True, tol=1e-10, resonance_width=0.5):
         s_c, xi = _check_geometry(gap_chord, stagger)
         M = check_mach(mach, "the compressible cascade")
-        if isinstance(n_panels, bool) or int(n_panels) != n_panels or n_panels < 2:
-            raise ValueError(f"n_panels must be an integer >= 2, got {n_panels!r}")
+        n = integer("n_panels", n_panels, 2)
         if not (0 < tol < 1e-3):
             raise ValueError(f"tol must be in (0, 1e-3), got {tol!r}")
         if not (np.isfinite(resonance_width) and resonance_width > 0):
             raise ValueError(f"resonance_width must be a positive number, got {resonance_width!r}")
-        n = int(n_panels)
         self.gap_chord, self.stagger, self.mach, self.n_panels = s_c, xi, M, n
         self.tol, self.resonance_width = float(tol), float(resonance_width)
         self._t = 2.0 * s_c

@@ -42,7 +42,9 @@ from __future__ import annotations
 import numpy as np
 
 from rfa import GAFTable
+from rfa.checks import integer
 
+from ..aero._checks import check_mach
 from ..aero.strip import strip_complex_mode_table, strip_real_basis_table
 from .bladed_disk import bladed_disk
 
@@ -331,12 +333,9 @@ def compressor_row(n_blades=22, *, rpm=4516.8, inflow_speed=166.0, density=None,
     lo, hi = (float(x) for x in speed_range)
     if not (0 < lo < hi and np.isfinite(hi)):
         raise ValueError(f"speed_range must be (V_min, V_max) with 0 < V_min < V_max, got {speed_range!r}")
-    if isinstance(n_modes, bool) or not isinstance(n_modes, (int, np.integer)) or n_modes < 1:
-        raise ValueError(f"n_modes must be a positive integer, got {n_modes!r}")
-    if isinstance(n_panels, bool) or not isinstance(n_panels, (int, np.integer)) or n_panels < 2 or n_panels % 2:
-        raise ValueError(f"n_panels must be an even integer >= 2, got {n_panels!r}")
-    if isinstance(mach, bool) or not isinstance(mach, (int, float, np.floating, np.integer)) \
-            or not (np.isfinite(mach) and 0.0 <= mach < 1.0):
-        raise ValueError(f"mach must be a subsonic Mach number, 0 <= mach < 1 (0: incompressible lattice), got {mach!r}")
+    integer("n_modes", n_modes)
+    if integer("n_panels", n_panels, 2) % 2:
+        raise ValueError(f"n_panels must be even (the lattice is extrapolated from n_panels/2), got {n_panels!r}")
+    check_mach(mach, "the cascade strip theory")
     disk = bladed_disk(n_blades, rpm=rpm, **disk_options)
     return CompressorRow(disk, density, inflow_speed, (lo, hi), n_modes, n_panels, modes=modes, mach=mach)

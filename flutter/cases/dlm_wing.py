@@ -68,6 +68,7 @@ from rfa import GAFTable
 from rfa.checks import integer, positive
 
 from .._system import AeroelasticSystem
+from ..aero._checks import check_mach
 from ..aero.dlm import DoubletLattice, planform
 from .strip_wing import _bending_shapes, _torsion_shapes, bending_roots
 
@@ -139,9 +140,9 @@ class DLMWing:
             m_f = I_f = 0.0
         if n_inplane:
             EI_ip = positive("EI_inplane", EI_inplane)
-        self.machs = tuple(float(M) for M in np.atleast_1d(machs))
-        if not self.machs or any(not (0.0 <= M < 1.0) for M in self.machs):
-            raise ValueError(f"machs must be Mach numbers in [0, 1), got {machs!r}")
+        self.machs = tuple(check_mach(M, "the doublet lattice") for M in np.atleast_1d(machs).tolist())
+        if not self.machs:
+            raise ValueError(f"machs must be one Mach number or more, in [0, 1), got {machs!r}")
         self.default_k = np.asarray(k, dtype=float)
         self.params = dict(semi_span=L, chord=c, elastic_axis=float(elastic_axis), mass_axis=float(mass_axis),
                            mass=m, inertia=I_ea, EI=EI, GJ=GJ, n_modes=n_modes, free_free=bool(free_free),
