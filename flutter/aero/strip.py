@@ -107,7 +107,7 @@ def _cascade(gap_chord, stagger, mach, n_panels):
 
 
 def _strip_table(radius, chord, stagger, elastic_axis, h, alpha, n_blades, k, phase_angle,
-                 reference_chord, weights, n_panels, dtype, mach=0.0):
+                 reference_chord, weights, n_panels, dtype, mach=0.0, store=None):
     r = np.asarray(radius, dtype=float)
     w = strip_weights(r) if weights is None else None
     ns = r.size
@@ -142,9 +142,14 @@ def _strip_table(radius, chord, stagger, elastic_axis, h, alpha, n_blades, k, ph
         if w[i] == 0:
             continue
         gap = 2.0 * np.pi * r[i] / int(n_blades)
-        cas = _cascade(gap / c[i], xi[i], mach, n_panels)
         b = 0.5 * c[i]
-        C = cas.coefficients(k * b / c_ref, [sigma], pitch_axis=ea[i])[:, 0]  # (nk, 2, 2)
+        ks = k * b / c_ref
+        key = None if store is None else store.key(mach > 0, gap / c[i], xi[i], mach, n_panels, sigma, ea[i])
+        C = None if store is None else store.lookup(key, ks)
+        if C is None:
+            C = _cascade(gap / c[i], xi[i], mach, n_panels).coefficients(ks, [sigma], pitch_axis=ea[i])[:, 0]
+            if store is not None:
+                store.add(key, ks, C)  # (nk, 2, 2)
         # force per unit span of motion j: (lift, moment) = [c (C_L.), c^2 (C_M.)] @ [h_j / b, alpha_j]
         motion = np.stack([H[i] / b, Al[i]])  # (2, nv)
         load = np.einsum("kab,bj->kaj", C, motion) * np.array([c[i], c[i] ** 2])[None, :, None]
@@ -154,7 +159,8 @@ def _strip_table(radius, chord, stagger, elastic_axis, h, alpha, n_blades, k, ph
 
 
 def strip_real_basis_table(radius, chord, stagger, elastic_axis, h, alpha, n_blades, k, phase_angle, *,
-                           reference_chord, weights=None, labels=None, n_panels=200, meta=None, mach=0.0):
+                           reference_chord, weights=None, labels=None, n_panels=200, meta=None, mach=0.0,
+                           store=None):
     r"""GAF table on real blade vectors by cascade strip theory (paper Eq. 28-32, 34).
 
     Parameters
@@ -192,6 +198,9 @@ def strip_real_basis_table(radius, chord, stagger, elastic_axis, h, alpha, n_bla
         cascade (:class:`flutter.aero.compressible_cascade.CompressibleCascade`), and the
         table's meta then lists the duct-mode cut-on frequencies inside the table's k range
         (``meta["cut_on"]``: strip, duct mode m, k in the table's units).
+    store : flutter.aero.CoefficientStore, optional
+        Strip coefficients computed before are taken from it, and the others added to it
+        (the projection on h and alpha is always recomputed).
 
     Returns
     -------
@@ -200,7 +209,7 @@ def strip_real_basis_table(radius, chord, stagger, elastic_axis, h, alpha, n_bla
         vector j, in the paper sign convention (module notes).
     """
     k, A = _strip_table(radius, chord, stagger, elastic_axis, h, alpha, n_blades, k, phase_angle,
-                        reference_chord, weights, n_panels, float, mach)
+                        reference_chord, weights, n_panels, float, mach, store)
     info = {"source": "flat-plate cascade strip theory", "phase_angle": float(phase_angle),
             "n_blades": int(n_blades), "n_panels": int(n_panels), "reference_chord": float(reference_chord),
             "mach": float(mach)}
@@ -212,7 +221,8 @@ def strip_real_basis_table(radius, chord, stagger, elastic_axis, h, alpha, n_bla
 
 
 def strip_complex_mode_table(radius, chord, stagger, elastic_axis, h, alpha, n_blades, k, phase_angle, *,
-                             reference_chord, weights=None, labels=None, n_panels=200, meta=None, mach=0.0):
+                             reference_chord, weights=None, labels=None, n_panels=200, meta=None, mach=0.0,
+                             store=None):
     r"""Complex-mode GAF table (Eq. 33) by way of the real-basis table of Eq. 34.
 
     Parameters are those of :func:`strip_real_basis_table`, except
@@ -251,7 +261,8 @@ def strip_complex_mode_table(radius, chord, stagger, elastic_axis, h, alpha, n_b
     real = strip_real_basis_table(
         radius, chord, stagger, elastic_axis, np.hstack([H.real, H.imag]), np.hstack([Al.real, Al.imag]),
         n_blades, k, phase_angle, reference_chord=reference_chord, weights=weights,
-        labels=[f"Re {x}" for x in names] + [f"Im {x}" for x in names], n_panels=n_panels, meta=meta, mach=mach)
+        labels=[f"Re {x}" for x in names] + [f"Im {x}" for x in names], n_panels=n_panels, meta=meta, mach=mach,
+        store=store)
     return complex_mode_table(real, labels=names)
 
 

@@ -115,9 +115,13 @@ class CompressorRow:
         rad/s.
     mach : float
         Mach number of the cascade tables (0: incompressible lattice).
+    store : flutter.aero.CoefficientStore or None
+        Strip cascade coefficients the tables reuse and extend (None: every table solves its
+        strips' cascades).
     """
 
-    def __init__(self, disk, density, nominal_speed, speed_range, n_modes, n_panels, modes=None, mach=0.5):
+    def __init__(self, disk, density, nominal_speed, speed_range, n_modes, n_panels, modes=None, mach=0.5,
+                 store=None):
         self.disk = disk
         self.mach = float(mach)
         self.geometry = disk.geometry
@@ -132,6 +136,7 @@ class CompressorRow:
         span = self.geometry.span_stations
         self.reference_radius = float(0.5 * (span[0] + span[-1]))
         self.reference_length = float(np.interp(self.reference_radius, self.geometry.radius, self.geometry.chord))
+        self.store = store
         self._modes = {}
 
     def __repr__(self):
@@ -245,7 +250,8 @@ class CompressorRow:
             np.hstack([alpha.real, alpha.imag]), self.n_blades, k, self.phase_angle(n),
             reference_chord=self.reference_length, weights=g.strip_width,
             labels=[f"Re {x}" for x in names] + [f"Im {x}" for x in names], n_panels=self.n_panels,
-            meta={"case": "compressor_row", "phase_number": n, "density": self.density}, mach=self.mach)
+            meta={"case": "compressor_row", "phase_number": n, "density": self.density}, mach=self.mach,
+            store=self.store)
 
     def gaf(self, n, k=None, count=None):
         r"""Complex-mode GAF table of phase number n by cascade strip theory (Eq. 33-34).
@@ -276,12 +282,13 @@ class CompressorRow:
             reference_chord=self.reference_length, weights=g.strip_width,
             labels=self._labels(n, count), n_panels=self.n_panels,
             meta={"case": "compressor_row", "phase_number": n, "density": self.density,
-                  "nominal_speed": self.nominal_speed, "rpm": self.rotation_speed * 30 / np.pi}, mach=self.mach)
+                  "nominal_speed": self.nominal_speed, "rpm": self.rotation_speed * 30 / np.pi}, mach=self.mach,
+            store=self.store)
         return tab
 
 
 def compressor_row(n_blades=22, *, rpm=4516.8, inflow_speed=166.0, density=None, speed_range=(100.0, 250.0),
-                   n_modes=3, n_panels=200, modes=None, mach=0.5, **disk_options):
+                   n_modes=3, n_panels=200, modes=None, mach=0.5, store=None, **disk_options):
     """Build the compressor blade-row case (paper Case 2 conditions by default).
 
     Parameters
@@ -312,6 +319,9 @@ def compressor_row(n_blades=22, *, rpm=4516.8, inflow_speed=166.0, density=None,
         Mach number of the strip cascades, 0 <= mach < 1: 0.5 (default) is the paper's inlet
         Mach number, 0 selects the incompressible vortex lattice (the previous model). It
         selects the aerodynamics only: density and inflow speed are their own arguments.
+    store : flutter.aero.CoefficientStore, optional
+        Strip cascade coefficients computed before (:attr:`CompressorRow.store`): the tables
+        take the strips they hold from it and add the others.
     **disk_options
         Passed to :func:`flutter.cases.bladed_disk` (n_strips, chord, stagger_deg, ...).
 
@@ -338,4 +348,5 @@ def compressor_row(n_blades=22, *, rpm=4516.8, inflow_speed=166.0, density=None,
         raise ValueError(f"n_panels must be even (the lattice is extrapolated from n_panels/2), got {n_panels!r}")
     check_mach(mach, "the cascade strip theory")
     disk = bladed_disk(n_blades, rpm=rpm, **disk_options)
-    return CompressorRow(disk, density, inflow_speed, (lo, hi), n_modes, n_panels, modes=modes, mach=mach)
+    return CompressorRow(disk, density, inflow_speed, (lo, hi), n_modes, n_panels, modes=modes, mach=mach,
+                         store=store)

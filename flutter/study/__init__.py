@@ -66,7 +66,8 @@ BLADE_MODE_NAMES = ("1F", "2F", "1T")
 BLADE_MODES = (0, 2, 3)
 
 
-def compressor_row_cases(phase_numbers=(0, 1), mach=0.0, *, deferred=False, formulation=None, max_states=None):
+def compressor_row_cases(phase_numbers=(0, 1), mach=0.0, *, deferred=False, formulation=None, max_states=None,
+                         store=None):
     """The built-in 22-blade compressor row, one case per phase number (like the paper's Case 2).
 
     The blade's first two bending modes and first torsion mode per phase number
@@ -89,6 +90,9 @@ def compressor_row_cases(phase_numbers=(0, 1), mach=0.0, *, deferred=False, form
         (complex-conjugate pole pairs, which the acoustic resonances call for) above.
     max_states : int, optional
         Largest model of the pole selection; default 8 at Mach 0, 10 above.
+    store : flutter.aero.CoefficientStore, optional
+        Of the strips' cascade coefficients; default the shipped one (:mod:`flutter.study._tables`:
+        the strips of these cases at Mach 0 and 0.5, the others are solved).
 
     Returns
     -------
@@ -129,7 +133,11 @@ def compressor_row_cases(phase_numbers=(0, 1), mach=0.0, *, deferred=False, form
             cost=max_states ** 2 * (1 if n == 0 else 2) * 9 * 16) for n in phase_numbers]
     from ..cases import compressor_row
 
-    row = compressor_row(_N_BLADES, modes=BLADE_MODES, mach=mach)
+    if store is None:
+        from ._tables import shipped_store
+
+        store = shipped_store()
+    row = compressor_row(_N_BLADES, modes=BLADE_MODES, mach=mach, store=store)
     span = row.geometry.span_stations
     annulus = np.pi * (span[-1] ** 2 - span[0] ** 2)  # m^2, axial inflow through the blade row
     cases = []
