@@ -66,12 +66,27 @@ quasi-steady roots are neutral to 3e-4). Those elements (the rows and columns of
 coordinates in the null space of K) are fitted with the largest weight at k up to a quarter
 of the lowest compared root's k over ``margin`` (the wing: k <= 0.05, three tabulated k; up
 to k = 0.2 they compete with the elastic roots' weights and cost a state): the wing's growing
-root is gone and 2 states meet the tolerances where 5 did.
+root is gone and 2 states meet the tolerances where 5 did. Weights alone leave the quasi-steady
+terms a few per cent off, which still splits the double zero root of a rigid plunge (constant
+height and constant climb) into a real pair, one of them growing (the wing at Mach 0.5, fitted
+at 120-220 m/s: +0.20 /s at 120 m/s, +0.41 /s at 220 m/s, where the table's quasi-steady roots
+are -1.3e-6 +- 0.0009i /s). The columns of the rigid-body coordinates without steady force
+(the plunge: :math:`K e_j = 0`, :math:`A(0) e_j = 0`) therefore keep the table's A(0) and its slope
+A'(0) exactly, A'(0) as the p-k continuation to k = 0 has it (the H(0) from which p-k starts the
+rigid-body branches): the fit weighs their slope error (weight :math:`1/k_1` at a quasi-steady
+first k), then, for the minimum state, column j of A1 is eliminated through
+:math:`A_{1,:j} = A'(0)_{:j} + D R^{-1} E_{:j}` and :math:`E_{:j}`, :math:`A_{2,:j}` are refitted
+(:func:`_match_quasi_steady`, which has the maths); the model's quasi-steady roots are then the
+table's (the wing: -1.4e-6 +- 0.0010i /s at 120 m/s), with 2 states at 0.5-1.1 V_f at both Mach
+numbers as before, and 2 and 3 states (Mach 0 and 0.5) at 120-220 m/s.
 
 Real tables: modes without aerodynamic coupling (rows and columns of the table that are zero
 at every k) get exactly zero rows and columns in the model (it can only lower the fit error);
-with zero-stiffness (rigid-body) modes and a table without k = 0, A(0) is taken as
-Re A(ik_1) and matched (those modes are statically neutral only with an exact A0); growing
+with zero-stiffness (rigid-body) modes and a table without k = 0, A(0) is taken from the
+table's continuation (A' even in k through the first two tabulated k, as p-k continues it:
+:math:`A'(k_1) - \beta k_1^2`) and matched (those modes are statically neutral only with an
+exact A0: Re A(ik_1) leaves the rigid plunge's column at 1e-7 instead of 0 on the wing and a
+slow growing oscillation, Re p = 3e-4 /s); growing
 roots of the model that the reference does not have fail the check where the reference
 speaks (its k band) and get weights of their own (:meth:`_FlutterCriterion.add_pseudo_roots`);
 below that band (rigid-body dynamics, where p-k is no reference) they are reported as
@@ -102,7 +117,7 @@ from scipy.optimize import linear_sum_assignment
 
 from .checks import integer
 from ._error import fit_error
-from ._fitdata import FitData
+from ._fitdata import FitData, lstsq
 from ._table import GAFTable
 
 __all__ = ["FlutterRoots", "FlutterAnalysis", "FlutterFit", "FitIteration", "fit_for_flutter",
@@ -359,9 +374,9 @@ class FlutterFit:
         Weights of the kept model's fit, on ``table``'s reduced frequencies.
     table : rfa.GAFTable
         The fitted part of the table (k up to the fit range); for a system with zero-stiffness
-        modes and a table without k = 0 whose first k is small, preceded by
-        A(0) = Re A(ik_1) (matched exactly by the fits: those modes are statically neutral only
-        with an exact A0).
+        modes and a table without k = 0 whose first k is small, preceded by A(0) continued
+        from the first two k (A' even in k, as p-k continues it; matched exactly by the fits:
+        those modes are statically neutral only with an exact A0).
     reference : FlutterRoots
         The reference roots (p-k on the whole table, or the ones given).
     compared : ndarray, shape (nV, nb), bool
@@ -372,6 +387,12 @@ class FlutterFit:
         Total seconds.
     index : int
         Position in ``iterations`` of the fit that gave ``model``.
+    reference_table_has_steady : bool
+        Whether the given table has k = 0 (else ``table`` starts with the continued A(0)).
+    quasi_steady_columns : tuple of str
+        Labels of the columns (rigid-body coordinates without steady force: a plunge) whose A(0)
+        and A'(0) the model keeps exactly (:func:`_match_quasi_steady`; empty without
+        zero-stiffness modes).
     """
 
     model: object
@@ -385,6 +406,7 @@ class FlutterFit:
     time: float = 0.0
     index: int = -1
     reference_table_has_steady: bool = True
+    quasi_steady_columns: tuple = ()
 
     @property
     def kept(self):
@@ -434,8 +456,11 @@ class FlutterFit:
                          f"reduced frequencies, which p-k cannot judge (rigid-body dynamics?), e.g. "
                          f"p = {kept.unverified[0][1]:.4g} at V = {kept.unverified[0][0]:.4g}")
         if self.table.has_steady and not self.reference_table_has_steady:
-            lines.append(f"  A(0) extrapolated from k = {self.table.k[1]:g} (Re A) and matched: the system has "
+            lines.append(f"  A(0) continued from k = {self.table.k[1]:g} (A' even in k) and matched: the system has "
                          "zero-stiffness modes")
+        if self.quasi_steady_columns:
+            lines.append(f"  quasi-steady slope A'(0) of the rigid-body columns without steady force "
+                         f"({', '.join(self.quasi_steady_columns)}) matched to the table's continuation to k = 0")
         return "\n".join(lines)
 
     def __repr__(self):
@@ -559,10 +584,14 @@ class _FlutterCriterion:
         cut = min(cut + 1, kt.size)
         k_fit, A_fit = kt[:cut], table.A[:cut]
         self.steady_extrapolated = False
+        if structure.n_rigid:
+            # the table's continuation to k = 0 (p-k's: A' even in k through the first two points, A''/k by its
+            # end cubic): A(0) and A'(0) = dA/ds at s = 0, the quasi-steady terms of H(0)
+            P0, Q0 = (X[0].real for X in table.interpolate_parts(np.zeros(1), bounds="extrapolate"))
         if structure.n_rigid and not table.has_steady and kt[0] <= 0.01 * k_fit[-1]:
             # zero-stiffness modes are statically neutral only if A0 is exact: a fitted A0 a little
-            # off in their columns makes them diverge. A(0) = Re A(ik_1) + O(k_1^2), matched exactly.
-            k_fit, A_fit = np.r_[0.0, k_fit], np.concatenate([A_fit[:1].real.astype(complex), A_fit])
+            # off in their columns makes them diverge. A(0) = A'(k_1) - beta k_1^2 + O(k_1^4), matched exactly.
+            k_fit, A_fit = np.r_[0.0, k_fit], np.concatenate([P0[None].astype(complex), A_fit])
             self.steady_extrapolated = True
         self.fit_table = table if k_fit.size == kt.size else GAFTable(k_fit, A_fit, table.reference_length,
                                                                       labels=table.labels, meta=table.meta)
@@ -575,7 +604,7 @@ class _FlutterCriterion:
         self.rigid_k = 0.25 * float(k_r.min()) / margin
         rc = structure.rigid_coords
         self.rigid_weight = (kf <= self.rigid_k)[:, None, None] & (rc[:, None] | rc[None, :])[None]
-        self.A0_table = (table.A[0] if table.has_steady else table.A[0].real).real
+        self.A0_table = self.fit_table.A[0].real if self.fit_table.has_steady else table.A[0].real
         self.sens = self._sensitivities(reference.p[lightly], k_r, V[self.rows])
         self.kernel = self._kernel(k_r)
         self.normalisation = normalisation
@@ -591,6 +620,23 @@ class _FlutterCriterion:
         self.free = np.ones((m, m), bool)
         self.free[self.zero_rows, :] = False
         self.free[:, self.zero_cols] = False
+        #: columns whose quasi-steady slope A'(0) is matched to the table's (:func:`_match_quasi_steady`): those of
+        #: the rigid-body coordinates without steady force (A(0) e_j = 0 to 1e-6 of max |A(0)|: a plunge)
+        self.slope_cols = np.zeros(0, int)
+        self.slope = np.zeros((m, m))
+        if structure.n_rigid and np.all(np.isfinite(Q0)):
+            A00 = np.abs(self.fit_table.A[0] if self.fit_table.has_steady else P0)
+            cols = np.setdiff1d(np.flatnonzero(rc), self.zero_cols)
+            self.slope_cols = cols[A00[:, cols].max(axis=0, initial=0.0) <= 1e-6 * A00.max()]
+            self.slope = np.where(self.free, Q0, 0.0)
+        #: (l, w): the first tabulated k > 0, when quasi-steady (k_1 <= k_max / 100), and the weight 1 / k_1 of the
+        #: rigid-body columns there, which measures their slope error as an error of the values at unit weight
+        #: (the residual there is i k_1 (A'(0) - model A'(0)) + O(k_1^2)): the fit itself keeps A'(0) close, so
+        #: that matching it exactly afterwards changes the model little
+        self.slope_weight = None
+        kpos = np.flatnonzero(kf > 0)
+        if self.slope_cols.size and kpos.size and kf[kpos[0]] <= 0.01 * kf[-1]:
+            self.slope_weight = (int(kpos[0]), 1.0 / float(kf[kpos[0]]))
         log.info("fit_for_flutter: %d lightly damped reference roots on %d branches, k up to %.4g (%d of %d table k)",
                  k_r.size, len(set(self.cols.tolist())), self.fit_table.k[-1], self.fit_table.n_k, table.n_k)
 
@@ -641,6 +687,9 @@ class _FlutterCriterion:
         w = np.sqrt(W2) / self.scale0
         w = np.maximum(w / w.max(), self.floor)
         w[self.rigid_weight] = 1.0
+        if self.slope_weight is not None:
+            l, value = self.slope_weight
+            w[l][:, self.slope_cols] = value
         return w
 
     # ---------------------------------------------------------------- checks
@@ -948,6 +997,96 @@ def _decouple(model, rows, cols):
     return out
 
 
+def _match_quasi_steady(crit, model, weights):
+    r"""``model`` with the quasi-steady slope :math:`A'(0)` of its plunge-like columns set to the table's.
+
+    A rigid plunge (coordinate h: :math:`K e_h = 0` and, the table's continuation being exact,
+    :math:`A(0) e_h = 0`) has a double root p = 0 at every speed: constant height, and a constant
+    climb at the pitch angle that cancels its incidence. With :math:`F(p) = K + pC + p^2M +
+    q_d A(pc/V)` (Eq. 37), the pair stays double only if :math:`F'(0) e_h = (q_d c/V) A'(0) e_h`
+    lies in the range of :math:`F(0) = K + q_d A(0)`; the DLM gives :math:`A'(0) e_h = \gamma
+    A(0) e_\theta` (plunge velocity is incidence like pitch), which does. An error
+    :math:`\delta` of :math:`A'(0) e_h` keeps the root p = 0 (:math:`F(0) e_h = 0` still) and
+    moves the other to first order to
+    :math:`p \approx -(q_d c/V)\, y^H \delta / y^H (F'(0) w + \tfrac12 F''(0) e_h)` (y the left
+    null vector of F(0), w the climb: :math:`F(0) w = -F'(0) e_h`), a real root of either sign;
+    an error of
+    :math:`A(0) e_h` moves the first (Nastran-like wing, Mach 0.5, 3 states: 0.018 and +0.20 /s at
+    120 m/s, +0.41 /s at 220 m/s, from errors of up to 5 % in that column and A(0) = Re A(ik_1);
+    the table's own quasi-steady roots there are :math:`-1.3 \cdot 10^{-6} \pm 0.0009i` /s).
+    So the columns j of the rigid-body coordinates without steady force
+    (:attr:`_FlutterCriterion.slope_cols`) keep the table's :math:`A(0)` (matched by the fit) and
+    its slope :math:`T = A'(0)` (:attr:`_FlutterCriterion.slope`: the continuation p-k's rigid-body
+    start H(0) uses), exactly. A pitch (:math:`A(0) e_\theta \ne 0`) has a simple root there, the
+    short period, which a slope error only moves a little: matching its column too cost a state
+    on the wing's Mach 0 table (3 instead of 2 at 0.5-1.1 V_f) and the quasi-steady roots stay the
+    table's without it. The refit:
+
+    * minimum state, Eq. 48: :math:`A'(0) = A_1 - D R^{-1} E`. With the poles R and D of the fit,
+      column j of :math:`A_1` is eliminated by the constraint,
+      :math:`A_{1,:j} = T_{:j} + D R^{-1} E_{:j}`, which leaves
+
+      .. math:: \hat A_{:j}(s) = A_{0,:j} + s\,T_{:j} + s^2 A_{2,:j} + s^2 D (sI - R)^{-1} R^{-1} E_{:j}
+
+      (:math:`s(sI - R)^{-1} + sR^{-1} = s^2 (sI - R)^{-1} R^{-1}`), linear in :math:`E_{:j}` and
+      :math:`A_{2,:j}`: they are refitted by weighted least squares on the fit's residual scale
+      (the physical weights), one column at a time (column j of A depends only on column j of
+      A0, A1, A2 and E);
+    * Roger: :math:`A'(0) = A_1 + \sum_l L_l / b_l`; the lag functions become
+      :math:`-s^2/(b_l(s + b_l))` and each element's :math:`L_{l,ij}`, :math:`A_{2,ij}` are refitted.
+
+    Other kinds are returned unchanged (logged). The flutter pin then moves only :math:`A_2` in
+    these columns (:func:`_pin_flutter`), which keeps :math:`A'(0)`.
+    """
+    from ._model import MinimumStateModel, RationalModel, RogerModel
+
+    cols = crit.slope_cols
+    if cols.size == 0:
+        return model
+    if np.iscomplexobj(model.A1) or np.iscomplexobj(getattr(model, "D", np.zeros(0))):
+        log.info("fit_for_flutter: complex coefficients: the quasi-steady slope of the rigid-body columns is not "
+                 "imposed")
+        return model
+    data = FitData(crit.fit_table, weights=weights, normalisation=crit.normalisation)
+    s = 1j * crit.fit_table.k
+    rows = np.setdiff1d(np.arange(crit.table.n_modes), crit.zero_rows)
+    T = crit.slope
+    A0, A1, A2 = model.A0.copy(), model.A1.copy(), model.A2.copy()
+    target = data.A - A0[None] - s[:, None, None] * T[None]  # (nk, m, m): what s^2 A2 and the lags must give
+    if type(model) in (MinimumStateModel, RationalModel):
+        D, R, E = model.D, model.R, model.E.copy()
+        n = R.shape[0]
+        Rinv = np.linalg.inv(R)
+        G = s[:, None, None] ** 2 * (D[None] @ np.linalg.solve(s[:, None, None] * np.eye(n) - R[None], Rinv[None]))
+        nr, nk = rows.size, s.size
+        for j in cols:
+            phi = np.zeros((nk, nr, n + nr), complex)
+            phi[:, :, :n] = G[:, rows, :]
+            phi[:, np.arange(nr), n + np.arange(nr)] = s[:, None] ** 2
+            x, _ = lstsq(phi.reshape(nk * nr, n + nr), target[:, rows, j].ravel(), data.scale[:, rows, j].ravel(),
+                         False)
+            E[:, j] = x[:n]
+            A2[:, j] = 0.0
+            A2[rows, j] = x[n:]
+        A1[:, cols] = T[:, cols] + D @ Rinv @ E[:, cols]
+        A1[crit.zero_rows] = 0.0
+        return _rebuild(model, A0, A1, A2, E=E)
+    if type(model) is RogerModel:
+        b, L = model.lags, model.lag_matrices.copy()
+        basis = -s[:, None] ** 2 / (b[None, :] * (s[:, None] + b[None, :]))  # (nk, n_l)
+        phi = np.concatenate([basis, s[:, None] ** 2], axis=1)
+        for j in cols:
+            x, _ = lstsq(np.broadcast_to(phi, (rows.size,) + phi.shape), target[:, rows, j].T,
+                         data.scale[:, rows, j].T, False)
+            L[:, rows, j], A2[rows, j] = x[:, :b.size].T, x[:, b.size]
+        A1[:, cols] = T[:, cols] - np.einsum("l,lij->ij", 1.0 / b, L[:, :, cols])
+        A1[crit.zero_rows] = 0.0
+        return _rebuild(model, A0, A1, A2, lag_matrices=L)
+    log.info("fit_for_flutter: %s: the quasi-steady slope of the rigid-body columns is not imposed",
+             type(model).__name__)
+    return model
+
+
 def _model_root(S, model, V, p, max_iter=30):
     r"""A root p of the model's flutter matrix :math:`F_m(p) = K + pC + p^2M + q_d \hat A(pc/V)` near ``p``.
 
@@ -993,7 +1132,8 @@ def _pin_flutter(crit, model, weights, iterations=5):
     fit error, :math:`\sum_{l,ij} S_{lij}(k_l^2\delta A_{1,ij}^2 + k_l^4\delta A_{2,ij}^2)` (S the
     squared residual scale of the fit), that gives :math:`\delta p = i\omega_f - p` is a
     two-constraint minimum-norm problem in closed form; a few Newton steps make it exact.
-    Elements zero in the table stay zero. Returns (model, |p - i omega_f| before), the model
+    Elements zero in the table stay zero, and so does :math:`\delta A_1` in the rigid-body columns
+    whose quasi-steady slope is matched (:func:`_match_quasi_steady`). Returns (model, |p - i omega_f| before), the model
     unchanged if the root cannot be followed.
     """
     S = crit.S
@@ -1001,9 +1141,11 @@ def _pin_flutter(crit, model, weights, iterations=5):
     c, qd = S.c, 0.5 * S.rho * Vf**2
     k = crit.fit_table.k
     Sw = FitData(crit.fit_table, weights=weights, normalisation=crit.normalisation).scale ** 2
-    h = np.concatenate([np.einsum("l,lij->ij", k**2, Sw)[crit.free], np.einsum("l,lij->ij", k**4, Sw)[crit.free]])
+    free1 = crit.free.copy()
+    free1[:, crit.slope_cols] = False  # A1 there keeps A'(0) (:func:`_match_quasi_steady`)
+    h = np.concatenate([np.einsum("l,lij->ij", k**2, Sw)[free1], np.einsum("l,lij->ij", k**4, Sw)[crit.free]])
     hinv = np.where(h > 0, 1.0 / np.where(h > 0, h, 1.0), 0.0)
-    nf = int(crit.free.sum())
+    nf = int(free1.sum())
     first, current, p = None, model, 1j * wf
     for _ in range(iterations):
         p, x, y, dF = _model_root(S, current, Vf, p)
@@ -1017,11 +1159,11 @@ def _pin_flutter(crit, model, weights, iterations=5):
             return current, first
         s = p * c / Vf
         g = -qd * np.outer(y.conj(), x) / (y.conj() @ dF @ x)
-        C = np.concatenate([(g * s)[crit.free], (g * s**2)[crit.free]])
+        C = np.concatenate([(g * s)[free1], (g * s**2)[crit.free]])
         C = np.vstack([C.real, C.imag])
         theta = hinv * (C.T @ np.linalg.solve((C * hinv) @ C.T, [d.real, d.imag]))
         dA1, dA2 = np.zeros(crit.free.shape), np.zeros(crit.free.shape)
-        dA1[crit.free], dA2[crit.free] = theta[:nf], theta[nf:]
+        dA1[free1], dA2[crit.free] = theta[:nf], theta[nf:]
         new = _rebuild(current, current.A0, current.A1 + dA1, current.A2 + dA2)
         if new is None:
             return model, first
@@ -1078,6 +1220,7 @@ def _fit_size(crit, form, n, gain, *, weights=None, max_reweights=2, options=Non
             poles = None if start is None else _warm_poles(start, n, crit.band)
             model = _decouple(_fit(form, crit.fit_table, n, W, options or {}, start=poles), crit.zero_rows,
                               crit.zero_cols)
+            model = _match_quasi_steady(crit, model, W)
         start = model
         fit_time = time.perf_counter() - ti
         pinned = np.nan
@@ -1357,7 +1500,8 @@ def fit_for_flutter(table, system, speeds, *, formulation="ms", max_states=None,
                      table=crit.fit_table, reference=crit.ref, compared=crit.compared,
                      tolerances=dict(tol=crit.tol, damping_tol=crit.damping_tol, valid_damping=valid_damping,
                                      damping_floor=crit.damping_floor),
-                     time=time.perf_counter() - t0, index=index, reference_table_has_steady=table.has_steady)
+                     time=time.perf_counter() - t0, index=index, reference_table_has_steady=table.has_steady,
+                     quasi_steady_columns=tuple(table.labels[j] for j in crit.slope_cols))
     best.model.fit_info["fit_for_flutter"] = {"status": status, "iterations": len(iterations), "k_max": fit.k_max,
                                               "time": fit.time}
     if status != "converged":

@@ -43,6 +43,44 @@ def section():
     return case, case.gaf(np.r_[0.0, np.linspace(0.05, 1.5, 15)])
 
 
+def _continued(table):
+    """A(0) and A'(0) = dA/ds(0) of a real table without k = 0, continued from its first two k as even functions
+    of k (Re A and Im A / k: A(-ik) is the conjugate of A(ik)), independently of rfa's interpolants."""
+    k1, k2 = table.k[:2]
+    P, Q = table.A[:2].real, table.A[:2].imag / table.k[:2, None, None]
+    return [X[0] - (X[1] - X[0]) * k1**2 / (k2**2 - k1**2) for X in (P, Q)]
+
+
+def _quasi_steady_roots(system, A0, slope, V, k_max=0.01):
+    """Roots of K + q_d A0 + p q_d (c/V) A'(0) + p^2 M (C = 0) with |p| c / V <= k_max."""
+    m, qd, c = system.n_modes, 0.5 * system.density * V**2, system.reference_length
+    Minv = np.linalg.inv(system.M)
+    first = np.block([[np.zeros((m, m)), np.eye(m)], [-Minv @ (system.K + qd * A0), -Minv @ (qd * c / V * slope)]])
+    p = np.linalg.eigvals(first)
+    return np.sort_complex(p[np.abs(p) * c / V <= k_max])
+
+
+def _model_quasi_steady_roots(system, model, V, k_max=0.01):
+    """The model's exact state-space roots with |p| c / V <= k_max at the speeds V, one array per speed."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        res = flutter.state_space_eigen(system, model, V)
+    small = np.abs(res.spectrum) * system.reference_length / res.velocity[:, None] <= k_max
+    return [np.sort_complex(res.spectrum[i][small[i]]) for i in range(res.velocity.size)], res
+
+
+def _assert_quasi_steady_roots_are_the_tables(system, table, model, V):
+    """The model's quasi-steady roots are the table's (same number, within 1e-4 /s: |p| c / V ~ 1e-6) and grow no
+    faster than the table's (+1e-5 /s)."""
+    A0, slope = _continued(table)
+    roots, res = _model_quasi_steady_roots(system, model, V)
+    for v, got in zip(V, roots):
+        want = _quasi_steady_roots(system, A0, slope, v)
+        assert got.size == want.size and np.abs(got - want).max() <= 1e-4, (v, got, want)
+        assert got.real.max() <= want.real.max() + 1e-5, (v, got, want)
+    return res
+
+
 def _speeds(study, system, table, n):
     Vf = study.reference_flutter_speed(system, table)
     return Vf, np.linspace(0.5 * Vf, 1.1 * Vf, n)
@@ -86,15 +124,28 @@ def test_nastran_like_dlm_wing_meets_the_flutter_tolerances(study, nastran_like)
         for X in (model.A0, model.A1, model.A2):
             assert not X[i].any() and not X[:, i].any()
         assert not model.D[i].any() and not model.E[:, i].any()
-    assert fit.table.has_steady and not table.has_steady  # A(0) from Re A(ik_1), matched: the rigid modes
-    np.testing.assert_allclose(model.A0, table.A[0].real, atol=1e-14)
-    assert "extrapolated" in fit.summary()
-    # the rigid-body rows and columns carry the largest weight at low k (k <= 0.05 here: k = 0, 0.001, 0.01, 0.05)
+    # A(0) continued to k = 0 (A' even in k), matched: the rigid modes; the plunge column's A'(0) the table's too
     rigid = nastran_like.rigid
+    plunge = rigid[:1]
+    assert fit.table.has_steady and not table.has_steady
+    A0, slope = _continued(table)
+    np.testing.assert_allclose(model.A0, A0, rtol=0, atol=1e-9 * np.abs(A0).max())
+    # the plunge has no steady force (Re A(ik_1) gives 1e-7: the pair of zero roots then grows, Re p = 3e-4 /s)
+    assert np.abs(model.A0[:, rigid[0]]).max() < 1e-8 * np.abs(A0).max()
+    h = 1e-7
+    got = ((model(np.array([h]))[0] - model(np.array([-h]))[0]) / (2 * h)).real
+    np.testing.assert_allclose(got[:, plunge], slope[:, plunge], rtol=0, atol=2e-4 * np.abs(slope[:, plunge]).max())
+    assert fit.quasi_steady_columns == ("plunge",)
+    assert "continued" in fit.summary() and "without steady force (plunge) matched" in fit.summary()
+    # the rigid-body rows and columns carry the largest weight at low k (k <= 0.05 here: k = 0, 0.001, 0.01, 0.05),
+    # the plunge column 1 / k_1 at k_1 = 0.001 (its residual there is k_1 times its slope error)
     low = fit.table.k <= 0.05
-    assert low.sum() == 4 and np.all(fit.weights[low][:, rigid, :] == 1.0) and np.all(fit.weights[low][:, :, rigid] == 1.0)
+    W = fit.weights[low].copy()
+    assert low.sum() == 4 and np.all(W[1][:, plunge] == 1000.0)
+    W[1][:, plunge] = 1.0
+    assert np.all(W[:, rigid, :] == 1.0) and np.all(W[:, :, rigid] == 1.0)
     # so that the model's rigid-body dynamics do not grow below the flutter speed, as the table's quasi-steady
-    # roots (A(0) + s Im A(ik_1) / k_1) do not: every root of the state space is damped or neutral there
+    # roots (A(0) + s A'(0)) do not: every root of the state space is damped or neutral there
     below = V[V < 0.98 * Vf]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
@@ -102,6 +153,8 @@ def test_nastran_like_dlm_wing_meets_the_flutter_tolerances(study, nastran_like)
     scale = np.abs(spectrum).max(axis=1)
     assert np.all(spectrum.real.max(axis=1) <= 1e-4 * scale), spectrum.real.max(axis=1)
     assert not fit.kept.unverified
+    # its quasi-steady roots (the rigid plunge's double zero: -1.2e-7 +- 0.00065i /s at 85 m/s) are the table's
+    _assert_quasi_steady_roots_are_the_tables(system, table, model, V[[0, -1]])
 
 
 @pytest.mark.slow
@@ -112,6 +165,85 @@ def test_nastran_like_dlm_wing_mach_0_meets_the_flutter_tolerances(study, nastra
     fit = rfa.fit_for_flutter(table, system, V)
     assert fit.status == "converged"
     _assert_acceptance(study, system, table, fit, np.linspace(V[0], V[-1], 31))
+
+
+@pytest.mark.parametrize("mach", [0.5, pytest.param(0.0, marks=pytest.mark.slow)])  # 10 s and 50 s
+def test_nastran_like_dlm_wing_keeps_the_tables_quasi_steady_roots_up_to_220(nastran_like, mach):
+    """Fitted at 120-220 m/s (26 speeds; 3 and 2 states), the state space has no growing root the table lacks.
+
+    Before the quasi-steady slope of the rigid columns was matched, the Mach 0.5 model's double zero root
+    was split into 0.018 and +0.20 /s at 120 m/s (+0.41 /s at 220 m/s), flagged as unstable outside branches.
+    """
+    system, table = nastran_like.system, nastran_like.gaf(mach=mach)
+    V = np.linspace(120.0, 220.0, 26)
+    fit = rfa.fit_for_flutter(table, system, V)
+    assert fit.status == "converged" and fit.model.n_states <= 5
+    res = _assert_quasi_steady_roots_are_the_tables(system, table, fit.model, V)
+    assert res.info["unstable_outside_branches"] is None
+    assert not fit.kept.unverified
+    # below the flutter speed nothing grows at all (neutral to rounding)
+    below = res.velocity < 0.98 * fit.reference.flutter[0]
+    assert np.all(res.spectrum[below].real.max(axis=1) <= 1e-5)
+
+
+@pytest.fixture(scope="module")
+def wing_criterion(nastran_like):
+    """The flutter-aware fit's criterion on the Nastran-like wing at Mach 0.5 (p-k at 5 speeds) and its weights."""
+    from rfa._for_flutter import _criterion
+
+    system, table = nastran_like.system, nastran_like.gaf(mach=0.5)
+    crit = _criterion(table, system, np.linspace(120.0, 220.0, 5), tol=0.005, damping_tol=0.1, normalisation="modal")
+    return crit, crit.weights(np.ones(crit.k_r.size))
+
+
+@pytest.mark.parametrize("kind", ["ms", "roger"])
+def test_quasi_steady_slope_of_the_rigid_columns(wing_criterion, nastran_like, kind):
+    """_match_quasi_steady: A'(0) of the rigid columns is the table's continuation, the rest of the model is
+    untouched, and the refitted coefficients of those columns are the weighted least-squares optimum under that
+    constraint (any admissible change of them raises the weighted error)."""
+    from rfa._fitdata import FitData
+    from rfa._for_flutter import _match_quasi_steady
+
+    crit, W = wing_criterion
+    table = crit.fit_table
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        fitted = (rfa.fit_minimum_state(table, 2, weights=W, normalisation="modal", restarts=1) if kind == "ms"
+                  else rfa.fit_roger(table, [0.1, 1.0], weights=W))
+    model = _match_quasi_steady(crit, fitted, W)
+    rigid = nastran_like.rigid[:1]  # the plunge (the pitch has a steady force)
+    np.testing.assert_array_equal(crit.slope_cols, rigid)
+    _, slope = _continued(nastran_like.gaf(mach=0.5))
+    h = 1e-7
+    got = ((model(np.array([h]))[0] - model(np.array([-h]))[0]) / (2 * h)).real
+    np.testing.assert_allclose(got[:, rigid], slope[:, rigid], rtol=0, atol=2e-4 * np.abs(slope[:, rigid]).max())
+    assert np.abs(got[:, rigid] - crit.slope[:, rigid]).max() <= 1e-7 * np.abs(slope).max()  # p-k's continuation
+    s = 1j * table.k
+    elastic = np.setdiff1d(np.arange(table.n_modes), rigid)
+    np.testing.assert_allclose(model(s)[:, :, elastic], fitted(s)[:, :, elastic], rtol=1e-13, atol=1e-15)
+    np.testing.assert_array_equal(model.A0, fitted.A0)
+
+    def cost(mod):  # the weighted error of the rigid columns, as the fit measures it (modal normalisation)
+        return np.sum(FitData(table, weights=W, normalisation="modal").element_errors(mod(s))[:, rigid])
+
+    rng = np.random.default_rng(1)
+    base = cost(model)
+    for _ in range(3):
+        A1, A2 = model.A1.copy(), model.A2.copy()
+        dA2 = 1e-4 * rng.standard_normal((table.n_modes, rigid.size))
+        A2[:, rigid] += dA2 * (crit.free[:, rigid])
+        if kind == "ms":
+            E = model.E.copy()
+            E[:, rigid] += 1e-4 * rng.standard_normal((E.shape[0], rigid.size))
+            A1[:, rigid] = crit.slope[:, rigid] + model.D @ np.linalg.solve(model.R, E[:, rigid])
+            other = rfa.MinimumStateModel(model.A0, A1, A2, model.D, model.R, E, model.reference_length)
+        else:
+            L = model.lag_matrices.copy()
+            L[:, :, rigid] += 1e-4 * rng.standard_normal((L.shape[0], table.n_modes, rigid.size)) * crit.free[:, rigid]
+            A1[:, rigid] = crit.slope[:, rigid] - np.einsum("l,lij->ij", 1.0 / model.lags, L[:, :, rigid])
+            other = rfa.RogerModel(model.A0, A1, A2, model.lags, L, model.reference_length)
+        assert cost(other) > base
+    assert base <= 1.5 * cost(fitted)  # the constraint costs little of the fit
 
 
 def test_fit_range_and_weights_follow_the_roots(study, section):
