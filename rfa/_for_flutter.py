@@ -630,7 +630,7 @@ class _FlutterCriterion:
             self.slope_cols = cols[A00[:, cols].max(axis=0, initial=0.0) <= 1e-6 * A00.max()]
             self.slope = np.where(self.free, Q0, 0.0)
         #: (l, w): the first tabulated k > 0, when quasi-steady (k_1 <= k_max / 100), and the weight 1 / k_1 of the
-        #: rigid-body columns there, which measures their slope error as an error of the values at unit weight
+        #: slope columns there, which measures their slope error as an error of the values at unit weight
         #: (the residual there is i k_1 (A'(0) - model A'(0)) + O(k_1^2)): the fit itself keeps A'(0) close, so
         #: that matching it exactly afterwards changes the model little
         self.slope_weight = None
@@ -680,7 +680,8 @@ class _FlutterCriterion:
 
     def weights(self, gain):
         """Fit weights (nk_fit, m, m) for root gains g_r, normalised to a maximum of 1, floored; 1 on the
-        rigid-body elements at low k (:attr:`rigid_weight`, see the module notes)."""
+        rigid-body elements at low k (:attr:`rigid_weight`, see the module notes) and 1 / k_1 on the plunge-like
+        columns at k_1 (:attr:`slope_weight`)."""
         W2 = np.einsum("r,rl,rij->lij", gain, self.kernel, self.sens**2)
         if self.ps_k.size:
             W2 = W2 + np.einsum("r,rl,rij->lij", self.ps_gain, self.ps_kernel, self.ps_sens**2)
@@ -1044,7 +1045,7 @@ def _match_quasi_steady(crit, model, weights):
     if cols.size == 0:
         return model
     if np.iscomplexobj(model.A1) or np.iscomplexobj(getattr(model, "D", np.zeros(0))):
-        log.info("fit_for_flutter: complex coefficients: the quasi-steady slope of the rigid-body columns is not "
+        log.info("fit_for_flutter: complex coefficients: the quasi-steady slope of the plunge-like columns is not "
                  "imposed")
         return model
     data = FitData(crit.fit_table, weights=weights, normalisation=crit.normalisation)
@@ -1082,7 +1083,7 @@ def _match_quasi_steady(crit, model, weights):
         A1[:, cols] = T[:, cols] - np.einsum("l,lij->ij", 1.0 / b, L[:, :, cols])
         A1[crit.zero_rows] = 0.0
         return _rebuild(model, A0, A1, A2, lag_matrices=L)
-    log.info("fit_for_flutter: %s: the quasi-steady slope of the rigid-body columns is not imposed",
+    log.info("fit_for_flutter: %s: the quasi-steady slope of the plunge-like columns is not imposed",
              type(model).__name__)
     return model
 
@@ -1132,9 +1133,9 @@ def _pin_flutter(crit, model, weights, iterations=5):
     fit error, :math:`\sum_{l,ij} S_{lij}(k_l^2\delta A_{1,ij}^2 + k_l^4\delta A_{2,ij}^2)` (S the
     squared residual scale of the fit), that gives :math:`\delta p = i\omega_f - p` is a
     two-constraint minimum-norm problem in closed form; a few Newton steps make it exact.
-    Elements zero in the table stay zero, and so does :math:`\delta A_1` in the rigid-body columns
-    whose quasi-steady slope is matched (:func:`_match_quasi_steady`). Returns (model, |p - i omega_f| before), the model
-    unchanged if the root cannot be followed.
+    Elements zero in the table stay zero, and so does :math:`\delta A_1` in the plunge-like
+    columns whose quasi-steady slope is matched (:func:`_match_quasi_steady`). Returns (model,
+    |p - i omega_f| before), the model unchanged if the root cannot be followed.
     """
     S = crit.S
     Vf, wf = crit.ref.flutter
