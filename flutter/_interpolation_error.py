@@ -34,7 +34,12 @@ The change :math:`\delta A` that measures the interpolation error:
   :math:`\rho = \|\delta(n_p)\| / \|\delta(n_p')\|`. (The table-wide ratio of the
   cross-validation errors is used when those are not known, e.g. a number of poles given by
   the caller.) Only refits without nodes see the error of a rational part between the nodes
-  (the residual spline is exact at them); the cross-validation is such refits.
+  (the residual spline is exact at them); the cross-validation is such refits. When no pole
+  is kept although the cross-validation did not converge (more poles did worse elsewhere in
+  the table, as at an irregular high-k end), the candidates agree where they all do well and
+  their difference says nothing there: the comparison is then with the ``"spline"`` interpolant
+  (factor 1), the one independent interpolant of the same order left (the Nastran-like DLM
+  wing at Mach 0: 1.5x the error, 4e-7, where one pole more gave 15x under).
 * ``"spline"`` and ``"linear"``: the difference to the rational interpolant (much more accurate
   on smooth tables, so the change is their error).
 
@@ -51,18 +56,25 @@ The estimate is one relative number per flutter point, for speed and frequency a
 What it measures and when it can fail: it is the size of the interpolation error at the
 flutter k, predicted from the table alone (``studies/pk_interpolation.py`` compares it with
 p-k on dense tables: within a factor 3 on 42 of its 44 rational tables, counting errors below
-1e-5 as 1e-5). It assumes that the error falls with the number of poles, as it does for
-smooth aerodynamics (analytic in k, as attached flow is): across the acoustic cut-on cusps of
-a compressible cascade every interpolant is 0.2-0.4 % off and the estimate does not see it.
-It cannot know where the error, as a function of k, changes sign: when that happens close to
-the flutter k the point is more accurate than estimated (compressor row, 6 k linearly spaced:
-error 4.5e-5, estimate 2.1e-3, the error being 2-3e-3 in the lower half of the same interval
-of tabulated k). It sees only what the candidates disagree on: when the cross-validation keeps
-no pole because an irregular end of the table dominates it (the Nastran-like DLM wing at
-Mach 0, nodes at k = 5 and 10), the candidates are all nearly the cubic spline near the flutter
-k and the estimate is 15x under the error (4e-7). It is first order in the error (fine wherever
-that is below a few per cent), and on tables of 3 k or fewer, with no second candidate, it
-compares with linear interpolation.
+1e-5 as 1e-5, and never more than 3x under the error; the two others are over it). It assumes
+that the error falls with the number of poles, as it does for smooth aerodynamics (analytic
+in k, as attached flow is): across the acoustic cut-on cusps of a compressible cascade every
+interpolant is 0.2-0.4 % off and the estimate does not see it. It cannot predict a
+cancellation: each table's part has the size of that table's error, but often not its sign or
+its direction in (dV, dω). So where the true errors of the two tables of a complex system
+cancel in what the flutter root sees, or one table's error changes sign close to the flutter
+k, the point is more accurate than estimated: the estimate is then an upper bound, the size of
+each table's error there and of the point's error elsewhere in the same interval of tabulated
+k. Compressor row, 6 k (0 and 5 linearly spaced): the even and odd tables' errors are +2.9e-3
+and -2.9e-3 at the flutter k, 0.63 (estimate 2.1e-3), the point's 4.5e-5; across the interval
+k = 0.15-0.81 the point's error would be up to 3.3e-3 (near k = 0.23) and falls to zero near
+the flutter k. The
+rate of the last pole is measured on tables with one node less: when the candidates use all
+that the table allows (6 k: 4 poles, two spare data per element on the 5-k refits) it can be
+much slower than on the table itself, and the estimate too large (compressor row, 6 k, 0 and
+5 log-spaced: rates 0.5-0.6 measured, 0.1-0.3 needed, 6.7x over). It is first order in the
+error (fine wherever that is below a few per cent), and on tables of 3 k or fewer, with no
+second candidate, it compares with linear interpolation.
 """
 
 from __future__ import annotations
@@ -200,6 +212,11 @@ def _contributions(tables, method, sens, direction):
             if alt is None:  # no second candidate (a table of 3 k or fewer): compare with linear interpolation
                 alt, factor = tables[name].interpolant("linear"), 1.0
                 what = "linear"
+            elif interp.n_poles == 0 and not getattr(interp, "cv_converged", True):
+                # no pole kept because more did worse somewhere else in the table: the candidates agree
+                # where they all do well, and the one independent interpolant left is the spline
+                alt, factor = tables[name].interpolant("spline"), 1.0
+                what = "spline (no pole kept, cross-validation not converged)"
             else:
                 local = _local_rate(interp, alt, sens, name, direction)
                 if local is not None:

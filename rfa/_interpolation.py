@@ -239,9 +239,12 @@ class RationalInterpolant(_Interpolant):
     poles : ndarray, complex
         The common poles :math:`a_l` (Re < 0; reduced, like k).
     n_poles : int
+    cv_converged : bool
+        The cross-validation error of the kept candidate reached :data:`CV_TOL` (False when it
+        was kept because more poles did no better, or when ``n_poles`` was given).
     info : dict
-        method, n_poles, poles, cross-validation errors per candidate (``cv``), relocation
-        iterations, fit time.
+        method, n_poles, poles, cross-validation errors per candidate (``cv``), cv_converged,
+        relocation iterations, fit time.
 
     Notes
     -----
@@ -275,9 +278,11 @@ class RationalInterpolant(_Interpolant):
         else:
             self._fit(int(n_poles), start_poles, max_iterations)
         self.cv = cv
+        self.cv_converged = bool(cv) and cv.get(self.n_poles, np.inf) <= CV_TOL
         self._candidates = fits
         self.info.update(n_poles=self.n_poles, poles=[[float(p.real), float(p.imag)] for p in self.poles],
-                         cv={int(n): float(e) for n, e in cv.items()}, iterations=self._iterations,
+                         cv={int(n): float(e) for n, e in cv.items()}, cv_converged=self.cv_converged,
+                         iterations=self._iterations,
                          relocation_converged=self._converged, time=time.perf_counter() - t0)
         log.info("rational interpolant: %d poles (cross-validation %s), %.3f s", self.n_poles, cv,
                  self.info["time"])

@@ -26,7 +26,12 @@ the rows where it does not): the issue calls a table dense when p-k on it is wit
 exact point, a flutter speed is not known to 0.001 % from any aerodynamic model, and below that
 the estimate's only job is to say that the interpolation does not matter -- which it does when
 both are below it. The summary counts all tables and, apart, those where the error or the
-estimate is above the floor. A CSV of all rows goes to ``--out``. ``--cost`` instead times p-k
+estimate is above the floor, and lists the tables where the estimate is more than 3x over the
+error (conservative: the compressor row's 6-k tables, where the two interpolated tables'
+errors cancel in the flutter point, or the rate of the last pole is measured on 5-k refits; see
+:mod:`flutter._interpolation_error`) and those where it is more than 3x under. A CSV of all
+rows goes to ``--out``, with the estimate's part from each interpolated table (``terms``,
+relative speed change). ``--cost`` instead times p-k
 with and without the estimate (:func:`cost`).
 
     python studies/pk_interpolation.py [--cases section,goland,compressor,nastran] [--counts 6,8,16] [--out DIR]
@@ -137,14 +142,16 @@ def _point(system, table, backward, speeds, method):
     if point is None:
         return None
     est = [e for e in res.info["interpolation_error"] if e["branch"] == point.branch]
-    est = min(est, key=lambda e: abs(e["velocity"] - point.velocity))["relative_error"] if est else np.nan
-    return point.velocity, point.frequency, est, res.info["interpolation"]
+    est = min(est, key=lambda e: abs(e["velocity"] - point.velocity)) if est else {}
+    # the estimate's part from each interpolated table (complex systems: even and odd), relative speed change
+    terms = " ".join(f"{t['table']}:{t['velocity_change'] / point.velocity:+.2e}" for t in est.get("terms", []))
+    return point.velocity, point.frequency, est.get("relative_error", np.nan), res.info["interpolation"], terms
 
 
 def _reference(system, table, backward, speeds):
     """(V, w) of p-k on a dense table (rational interpolant); spline on it must agree (printed)."""
-    V, w, _, _ = _point(system, table, backward, speeds, "rational")
-    Vs, ws, _, _ = _point(system, table, backward, speeds, "spline")
+    V, w = _point(system, table, backward, speeds, "rational")[:2]
+    Vs, ws = _point(system, table, backward, speeds, "spline")[:2]
     print(f"  dense-table reference: V = {V:.10g}, w = {w:.10g} (spline on it: {Vs / V - 1:+.1e}, {ws / w - 1:+.1e})")
     return V, w
 
@@ -171,7 +178,7 @@ def run(names, counts, spacings=("lin", "log")):
                     rows.append(dict(case=name, spacing=sp, n_k=table.n_k, method=method, dV=np.nan, dw=np.nan,
                                      estimate=np.nan, ratio=np.nan, time=dt))
                     continue
-                V, w, est, info = got
+                V, w, est, info, terms = got
                 dV, dw = V / Vr - 1, w / wr - 1
                 true = max(abs(dV), abs(dw))
                 ratio = est / true if true > 0 else np.inf
@@ -179,13 +186,18 @@ def run(names, counts, spacings=("lin", "log")):
                 line += f"| {dV:>+15.2e} {dw:>+9.2e} {est:>8.2e} {ratio:>6.2f}{' ' if ok else '*'}"
                 poles = [info[t]["n_poles"] for t in ("forward", "re", "im") if t in info and "n_poles" in info[t]]
                 rows.append(dict(case=name, spacing=sp, n_k=table.n_k, method=method, dV=dV, dw=dw, estimate=est,
-                                 ratio=ratio, brackets=ok, poles=" ".join(map(str, poles)), time=dt))
+                                 ratio=ratio, brackets=ok, poles=" ".join(map(str, poles)), terms=terms, time=dt))
             print(line, flush=True)
     return rows
 
 
 def summary(rows, floor=FLOOR):
-    """One line per method: how often the estimate brackets the error within 3x (errors below ``floor`` as ``floor``)."""
+    """Per method: how often the estimate brackets the error within 3x (errors below ``floor`` as ``floor``).
+
+    The tables where it does not are split into those where it is over the error (conservative:
+    the interpolation matters less than said) and those where it is under (the dangerous side),
+    each listed with its ratio.
+    """
     lines = []
     for method in METHODS:
         ok = [r for r in rows if r["method"] == method and np.isfinite(r["estimate"])]
@@ -196,6 +208,11 @@ def summary(rows, floor=FLOOR):
         spread = f" (ratios {min(ratios):.2g} .. {max(ratios):.2g})" if ratios else ""
         lines.append(f"{method}: the estimate brackets the error within a factor 3 in {len(inside)} of {len(ok)} tables; "
                      f"{len(inside_big)} of the {len(big)} where the error or the estimate is >= {floor:g}{spread}")
+        for side, sign in (("over (conservative)", 1), ("under", -1)):
+            out = [r for r in ok if not r["brackets"] and sign * (r["ratio"] - 1) > 0]
+            if out:
+                lines.append(f"  {side} by more than 3x: " + ", ".join(
+                    f"{r['case']} {r['spacing']} {r['n_k']} k ({r['ratio']:.3g}x)" for r in out))
     return lines
 
 
@@ -257,7 +274,7 @@ def main(argv=None):
         args.out.mkdir(parents=True, exist_ok=True)
         with rfa.io.atomic_write(args.out / "pk_interpolation.csv", "w") as fh:
             writer = csv.DictWriter(fh, fieldnames=["case", "spacing", "n_k", "method", "dV", "dw", "estimate",
-                                                    "ratio", "brackets", "poles", "time"])
+                                                    "ratio", "brackets", "poles", "terms", "time"])
             writer.writeheader()
             writer.writerows(rows)
         print(f"rows written to {args.out / 'pk_interpolation.csv'}")

@@ -35,7 +35,8 @@ def test_every_method_reproduces_the_tabulated_matrices(method):
 def test_rational_interpolant_is_exact_for_a_rational_table_and_chooses_its_poles():
     tab, A = _rational_table(np.linspace(0.02, 2.0, 10))
     interp = tab.interpolant("rational")
-    assert interp.n_poles >= 2
+    assert interp.n_poles >= 2 and interp.cv_converged  # the table is rational: leave-one-out errors reach CV_TOL
+    assert interp.info["cv_converged"] and min(interp.cv.values()) <= 1e-5
     kq = np.linspace(0.02, 2.0, 37)
     np.testing.assert_allclose(tab.interpolate(kq, method="rational"), A(kq), atol=1e-8)
     # the spline is not: the table's lag at b = 0.08 is sharp on this grid

@@ -132,3 +132,73 @@ def test_study_estimates_bracket_the_errors_of_the_section_and_the_goland_wing()
     assert len(rational) == 20 and all(r["brackets"] for r in rational), [
         (r["case"], r["spacing"], r["n_k"], r["ratio"]) for r in rational if not r["brackets"]]
     assert max(max(abs(r["dV"]), abs(r["dw"])) for r in rational if r["n_k"] >= 12) < 1e-5
+
+
+def test_where_the_tables_errors_cancel_the_estimate_is_their_size_and_bounds_the_point():
+    """Compressor row (phase number 1, Mach 0), k = 0 and 5 k linearly spaced: the study's row where the estimate is 46x over.
+
+    Per interpolated table (even "re" and odd "im"), the error of the interpolant against the exact
+    aerodynamics at the flutter k, seen by the flutter root through the first-order sensitivity, is
+    of the size of the estimate (2.9e-3 each); the two cancel in the flutter point (4.5e-5 against
+    p-k on a dense table), which no estimate from the table can know: it is then an upper bound.
+    """
+    from flutter._interpolation_error import _as_seen
+    from flutter._pk import _even_odd_tables
+    from flutter.cases import compressor_row
+
+    row = compressor_row(mach=0.0)
+    n, N = 1, row.n_blades
+    lo, hi = float(row.default_k(n)[1]), float(row.default_k(n)[-1])
+    k = np.r_[0.0, np.linspace(lo, hi, 5)]
+    forward, backward = row.gaf(n, k=k), row.gaf(N - n, k=k)
+    system = row.system(n)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        res = flutter.pk(system, forward, np.linspace(*row.speed_range, 31), backward_table=backward)
+        Vf, wf = res.flutter_point()
+        kd = np.r_[0.0, np.geomspace(lo, hi, 41)]
+        Vd, wd = flutter.pk(system, row.gaf(n, k=kd), np.linspace(155.0, 175.0, 5), backward_table=row.gaf(N - n, k=kd),
+                            interpolation="spline", interpolation_error=False).flutter_point()
+    true = max(abs(Vf / Vd - 1), abs(wf / wd - 1))
+    est = res.info["interpolation_error"][0]
+    direction = int(res.direction[est["branch"]])
+    tables = _even_odd_tables(forward, backward)
+    interp = {name: tables[name].interpolant("rational") for name in ("re", "im")}
+
+    def parts(kk):
+        (a, b), (c, d) = interp["re"].parts(kk), interp["im"].parts(kk)
+        return a + 1j * c, b + 1j * d
+
+    sens = FlutterSensitivity(system, parts, Vf, direction * wf)
+    kf = np.array([sens.k])
+    exact = _even_odd_tables(row.gaf(n, k=kf), row.gaf(N - n, k=kf))
+    per_table = [sens.delta(_as_seen(exact[name].A[0] - interp[name].values(kf)[0], name, direction))[0] / Vf
+                 for name in ("re", "im")]
+    e = est["relative_error"]
+    assert 2e-3 < abs(per_table[0]) < 4e-3 and 2e-3 < abs(per_table[1]) < 4e-3 and per_table[0] * per_table[1] < 0
+    assert all(e / 3 <= abs(x) <= 3 * e for x in per_table), (per_table, e)
+    assert true < e / 20, (true, e)  # the point is far more accurate than estimated ...
+    assert abs(sum(per_table) + (Vf / Vd - 1)) < 0.3 * true  # ... because the tables' errors cancel in it (exact - interpolated)
+
+
+def test_no_pole_kept_without_convergence_compares_with_the_spline(nastran_like):
+    """Nastran-like DLM wing, Mach 0, its 15 k: the cross-validation keeps no pole (the irregular end k = 5-10
+    dominates it) and the candidates agree near the flutter k; the estimate compares with the spline and is
+    within 3x of the error against p-k on a dense table around the flutter k (it was 15x under)."""
+    wing = nastran_like
+    table = wing.gaf(mach=0.0)
+    interp = table.interpolant("rational")
+    assert interp.n_poles == 0 and not interp.cv_converged
+    speeds = np.linspace(160.0, 175.0, 7)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)  # the other modes' roots leave the dense table
+        res = flutter.pk(wing.system, table, speeds)
+        Vf, wf = res.flutter_point()
+        est = [e for e in res.info["interpolation_error"] if abs(e["velocity"] - Vf) < 5.0][0]
+        dense = wing.gaf(np.linspace(0.9, 1.1, 13) * est["reduced_frequency"], mach=0.0)
+        ref = flutter.pk(wing.system, dense, speeds, interpolation="spline", interpolation_error=False)
+        point = min((c for c in ref.crossings() if c.onset), key=lambda c: abs(c.velocity - Vf))
+    Vd, wd = point.velocity, point.frequency
+    true = max(abs(Vf / Vd - 1), abs(wf / wd - 1))
+    assert est["terms"][0]["compared_with"].startswith("spline")
+    assert 1e-7 < true < 1e-5 and true / 3 <= est["relative_error"] <= 3 * true, (true, est["relative_error"])
