@@ -278,7 +278,6 @@ class RationalInterpolant(_Interpolant):
         else:
             self._fit(int(n_poles), start_poles, max_iterations)
         self.cv = cv
-        self.cv_converged = bool(cv) and cv.get(self.n_poles, np.inf) <= CV_TOL
         self._candidates = fits
         self.info.update(n_poles=self.n_poles, poles=[[float(p.real), float(p.imag)] for p in self.poles],
                          cv={int(n): float(e) for n, e in cv.items()}, cv_converged=self.cv_converged,
@@ -309,6 +308,11 @@ class RationalInterpolant(_Interpolant):
         self.residual = _ResidualSpline(k, A - self.rational_part(k))
 
     _STATE = ("poles", "n_poles", "coef", "residual", "_iterations", "_converged")
+
+    @property
+    def cv_converged(self):
+        """The cross-validation error of this candidate reached :data:`CV_TOL` (False if it was not measured)."""
+        return bool(self.cv) and self.cv.get(self.n_poles, np.inf) <= CV_TOL
 
     def _state(self):
         return {name: getattr(self, name) for name in self._STATE}
