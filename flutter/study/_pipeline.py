@@ -327,6 +327,9 @@ class FigureJob:
 #: Elements of A drawn in a case's fit figure (the largest ones).
 _FIT_ELEMENTS = 4
 
+#: Samples per period of the highest aeroelastic root that the identification of the time response keeps.
+_IDENT_SAMPLES_PER_PERIOD = 6
+
 
 def _flutter_figure(results, path, **options):
     """:func:`flutter._plots.flutter_diagram` returning nothing (no Figure to send between processes)."""
@@ -425,17 +428,25 @@ def _run_case(case, out_dir, step):
     t0 = time.perf_counter()
     out = newmark(system, model, V0, dt, n_steps, v0=initial_velocity(system))
     sim_time = time.perf_counter() - t0
-    # pencil 120 (default min(nt/3, 400)): Newmark's free response is an exact sum of discrete exponentials
-    # (2m + n_p of them), so a pencil well above the model order gives the same poles: on the built-in cases
-    # 120 and 200 agree to 5e-7 in frequency and damping, and 120 is 1.5x faster on 10^4 steps (the QR of
-    # the Hankel matrix costs ~ steps x pencil^2); below ~80 the automatic order starts to differ (1e-5)
-    ident = identify(out.t, out.q, system.n_modes, pencil=min(120, max(2, out.t.size // 3)))
+    # Identified on every stride-th sample, _IDENT_SAMPLES_PER_PERIOD per period of the highest root (dt
+    # gives steps_per_period of them): the discrete exponentials z = e^{p dt} of Newmark's free response
+    # become z^stride, the same p without aliasing, on a tenth of the samples (the QR of the Hankel matrix
+    # costs ~ samples x pencil^2: 10x less CPU on the compressor row). The pencil's 120 columns then span ten
+    # times as long a window: the Mach 0.5 compressor row's damping came closer to the state space's (phase
+    # number 1, 1F: 0.01228 against 0.01223 at the full rate, exact 0.01228); the Mach 0 cases are unchanged
+    # (6e-13 in frequency, 4e-11 in damping). Pencil 120 (default min(nt/3, 400)): a pencil well above the
+    # model order (2m + n_p exponentials) gives the same poles (120 and 200 agree to 5e-7 on the built-in
+    # cases); below ~80 the automatic order starts to differ (1e-5).
+    stride = max(1, int(case.steps_per_period // _IDENT_SAMPLES_PER_PERIOD))
+    ts, qs = out.t[::stride], out.q[::stride]
+    ident = identify(ts, qs, system.n_modes, pencil=min(120, max(2, ts.size // 3)))
     figures.append(FigureJob(_figures.plot_time_response,
                              (out.t, out.q, list(system.labels), ident, out_dir / f"{name}_time.png"),
                              dict(title=f"{case.title}: Newmark at V = {V0:.4g} {units.velocity}",
                                   time_unit=units.time)))
     result["figures"]["time"] = f"{name}_time.png"
     result["time"] = {"velocity": V0, "dt": dt, "n_steps": n_steps, "steps_per_period": case.steps_per_period,
+                      "identification_stride": stride,
                       "duration": float(n_steps * dt), "time_s": sim_time}
     step("time response")
 

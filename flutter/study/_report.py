@@ -14,6 +14,15 @@ from rfa.io import atomic_write
 __all__ = ["write_report", "write_json"]
 
 
+def _stride_note(tm):
+    """How the time response was sampled for the identification (results of older runs lack it)."""
+    stride = tm.get("identification_stride", 1)
+    if stride <= 1:
+        return ""
+    return (f" on every {stride}th sample ({tm['steps_per_period'] / stride:.3g} per period of the highest mode: "
+            f"the same exponentials, without aliasing)")
+
+
 def _fmt(x, digits=4):
     if x is None or (isinstance(x, float) and not np.isfinite(x)):
         return "-"
@@ -219,7 +228,7 @@ def _case_section(res):
         f"of the highest mode: {tm['n_steps']} time steps of dt = {tm['dt']:.4g} {tu} "
         f"({tm.get('duration', tm['n_steps'] * tm['dt']):.4g} {tu} of simulated time, computed in "
         f"{tm['time_s']:.2f} s), initial velocity on all coordinates; frequencies and damping identified by the "
-        "matrix pencil.",
+        f"matrix pencil{_stride_note(tm)}.",
         "",
     ]
     methods = [("time", "time domain (Newmark)"), ("state_space", "state space"), ("fixed_point", "fixed point"),
