@@ -251,7 +251,6 @@ def dlm_wing_case(mach=0.5, velocities=None):
         table=table,
         velocities=V,
         max_states=12,
-        tol=5e-2,
         fit="flutter",
         units=SI_HZ,
         description=(

@@ -66,7 +66,8 @@ class StudyCase:
         (minimum state, real poles) or "ms-complex" (minimum state with complex-conjugate
         pole pairs).
     tol : float
-        Target fit error J for the pole selection.
+        Target fit error J of the pole selection (``fit="select"``; the flutter-aware fit has
+        its own tolerances, on the flutter point and the damping: :func:`rfa.fit_for_flutter`).
     fit : {"select", "flutter"}
         How the model is made: "select", the pole selection by J (:func:`rfa.select_poles`,
         ``tol``); "flutter", the flutter-aware fit (:func:`rfa.fit_for_flutter` at
