@@ -257,7 +257,7 @@ class _FixedPointProblem:
                     step = np.where(use, sec, step)
                 p_prev[act], f_prev[act] = pa, res
                 p_in[act] = pa + step
-                act = act[~done & ok]
+                act = act[~done & ok & np.isfinite(p_in[act])]  # an iterate thrown to infinity is not converged
                 if act.size == 0:
                     break
             none = rows[np.isnan(out_p[rows])]  # no admissible root at all (all taken): not converged, kept at the

@@ -181,6 +181,11 @@ def test_secant_step_converges_where_the_plain_iteration_is_repelled():
     with pytest.warns(RuntimeWarning, match="did not converge"):
         plain = flutter.fixed_point(system, model, V, secant=False)
     assert not plain.converged[repelled, 1].any() and plain.converged[~repelled].all()
+    # lambda' is nearly real here (-1.07 to -1.96): the relaxation p + c_r (lambda - p) contracts by
+    # |1 - c_r (1 - lambda')| <= 0.5 at c_r = 0.5, so the paper's relaxed iteration converges too
+    relaxed = flutter.fixed_point(system, model, V, secant=False, relaxation=0.5)
+    assert relaxed.converged.all()
+    np.testing.assert_allclose(relaxed.eigenvalues, ss.eigenvalues, rtol=1e-10)
     fp = flutter.fixed_point(system, model, V)
     assert fp.converged.all()
     np.testing.assert_allclose(fp.eigenvalues, ss.eigenvalues, rtol=1e-10)
