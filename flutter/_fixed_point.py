@@ -22,14 +22,19 @@ selects, the plain iteration converges only where the map contracts,
 
 .. math:: \lambda'(p) = -\frac{y^H M^{*-1} G'(p)\,q}{y^H x}, \qquad x = [q; \lambda q],
 
-y the left eigenvector of :math:`H(p)`: G is held at the previous iterate, and an aerodynamic
-term that changes with p as fast as the structure's inertia (an added mass carried by the lag
-terms, heavy fluid loading) makes the root repelling. On the compressible compressor row
-(phase number 1, Mach 0.5, 10 states) :math:`|\lambda'|` of the backward 1F root grows from
-0.98 at 150 m/s to 2.6 at 250 m/s, the sum of the four fast real poles' terms (reduced -6.3
-to -13.9, 2-45 each, cancelling): the plain iteration wandered off, whatever :math:`c_r` is
-(a real relaxation contracts only where :math:`|1 - c_r(1 - \lambda')| < 1`). Step (v) is
-therefore the secant step of the residual :math:`f(p) = \lambda(p) - p` by default,
+y the left eigenvector of :math:`H(p)`: G is held at the previous iterate, so its slope in p,
+:math:`G'(p) = q_d (c/V) A_{lag}'(pc/V)` (:math:`A_{lag}` the lag part of the model), against
+the structure's :math:`C^* + 2pM^*` decides, and it grows with :math:`\rho V c/2`. On the
+compressible compressor row (phase number 1, Mach 0.5, 10 states) :math:`|\lambda'|` of the
+backward 1F root grows from 0.98 at 150 m/s to 2.6 at 250 m/s (0.35-0.48 for the forward 1F):
+it is the quasi-steady part :math:`-pD_aR_a^{-1}E` of the four fast real poles' terms (reduced
+-6.3 to -13.9, far above the root's k = 0.3-0.5; 2-45 each, cancelling), not the lightly damped
+pair at k = 2.76 nor the slow lags. The plain iteration wandered off there; a relaxation
+contracts by :math:`|1 - c_r(1 - \lambda')|`, below 1 only for
+:math:`c_r < 2\,\mathrm{Re}(1 - \lambda')/|1 - \lambda'|^2` (0.33 at 250 m/s, where
+:math:`\lambda' = -0.40 - 2.58i`, and there by 0.88 per iteration at best), a coefficient nobody
+can guess per root. Step (v) is therefore the secant step of the residual
+:math:`f(p) = \lambda(p) - p` by default,
 
 .. math:: p_{j+1} = p_j - f(p_j)\,\frac{p_j - p_{j-1}}{f(p_j) - f(p_{j-1})}
 
