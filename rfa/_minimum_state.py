@@ -437,7 +437,7 @@ def _relocated_theta(data, layout, bounds, iterations=10):
     Y = data.target.reshape(data.nk, -1)
     cost = MSCost(data, PoleLayout(n))
     for _ in range(iterations):
-        phi = lay.basis(data.s, theta)[0]  # (nk, n) complex
+        phi = lay.basis(data.s, theta, 0)[0]  # (nk, n) complex
         P = np.concatenate([data.poly_basis(), phi], axis=1)
         rows, rhs = [], []
         for idx, _, w in cost.groups:

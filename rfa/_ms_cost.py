@@ -141,7 +141,7 @@ class PoleLayout:
         Returns
         -------
         phi : ndarray, shape (n, n_states), complex
-        dphi : ndarray, shape (n, n_d1), complex
+        dphi : ndarray, shape (n, n_d1), complex, or None for ``order`` 0
             Column kappa is d phi_{t} / d theta_a for (a, t) = ``d1[kappa]`` (complex columns only).
         ddphi : ndarray, shape (n, n_d2), complex
             d^2 phi_t / d theta_a d theta_b for (a, b, t) = ``d2[.]``.
@@ -152,15 +152,19 @@ class PoleLayout:
         r = theta[:nr][None]
         x = 1.0 / (s - r)
         phi = [s * x]
+        if npair:
+            lam = (theta[nr::2] + 1j * theta[nr + 1::2])[None]
+            y, yb = 1.0 / (s - lam), 1.0 / (s - np.conj(lam))
+            g, gb = s * y, s * yb
+            pa, pb = 0.5 * (g + gb), -0.5j * (g - gb)
+            phi.append(np.stack([pa, pb], axis=-1).reshape(s.shape[0], -1))
+        if not order:
+            return np.concatenate(phi, axis=1), None, None
         d1 = [s * x**2]
         d2 = [2.0 * s * x**3]
         if npair:
-            lam = (theta[nr::2] + 1j * theta[nr + 1::2])[None]
-            g, gb = s / (s - lam), s / (s - np.conj(lam))
-            g1, gb1 = s / (s - lam) ** 2, s / (s - np.conj(lam)) ** 2
-            g2, gb2 = 2 * s / (s - lam) ** 3, 2 * s / (s - np.conj(lam)) ** 3
-            pa, pb = 0.5 * (g + gb), -0.5j * (g - gb)
-            phi.append(np.stack([pa, pb], axis=-1).reshape(s.shape[0], -1))
+            g1, gb1 = g * y, gb * yb
+            g2, gb2 = 2 * g1 * y, 2 * gb1 * yb
             # per pair, columns in the order of d1: (sig, a), (om, a), (sig, b), (om, b)
             da = [0.5 * (g1 + gb1), 0.5j * (g1 - gb1)]
             db = [-0.5j * (g1 - gb1), 0.5 * (g1 + gb1)]
@@ -296,6 +300,11 @@ class MSCost:
         self.sel[lay.d1[:, 0], np.arange(len(lay.d1))] = 1.0
         self.same_t = (lay.d1[:, 1][:, None] == t[None, :]).astype(float)  # (n1, nT)
         self._gauge_cache = None
+        # scatter of the term values into M[t, q] (D fixed) and N[t, p] (E fixed) of _factor_system
+        self._scatter_E = np.zeros((nT, lay.n_t * lay.n_p))
+        self._scatter_E[np.arange(nT), t * lay.n_p + q] = 1.0
+        self._scatter_D = np.zeros((nT, lay.n_t * lay.n_p))
+        self._scatter_D[np.arange(nT), t * lay.n_p + p] = 1.0
         self.diagonal_terms = bool(np.array_equal(t, np.arange(nT)) and np.array_equal(p, t) and np.array_equal(q, t))
 
     # ------------------------------------------------------------------ pieces
@@ -303,7 +312,7 @@ class MSCost:
         """Projected real bases of all groups: a list of B (n_groups, 2nk, n_t) and, for ``order``
         >= 1, the first and second derivative columns (n_groups, 2nk, n_d1), (n_groups, 2nk, n_d2)."""
         lay = self.layout
-        phi, d1, d2 = lay.basis(self.data.s, theta)
+        phi, d1, d2 = lay.basis(self.data.s, theta, order)
         cols = [lay.real_columns(phi)] + ([lay.real_columns(d1), lay.real_columns(d2)] if order else [])
         Qt = np.swapaxes(self.Qs, 1, 2)
         out = []
@@ -477,28 +486,41 @@ class MSCost:
         return out["f"], g, H
 
     def _factor_system(self, fixed, bases, solve_for="E"):
-        """Normal equations of one factor with the other fixed: the cost is quadratic in it.
+        r"""Normal equations of one factor with the other fixed: the cost is quadratic in it.
+
+        With D fixed the coefficients of element (i, j) are :math:`u_{ij} = M_i E_{:,j}`,
+        :math:`M_i[t, q] = \sum_{\tau: t_\tau = t, q_\tau = q} \text{sign}_\tau D_{i p_\tau}`
+        (with E fixed, :math:`u_{ij} = N_j D_{i,:}^T` likewise), so that the block of column j
+        is :math:`\sum_i w_{ij} M_i^T G_{g(ij)} M_i` with the Gram matrix :math:`G = B^T B` of
+        the projected basis, and the gradient at zero :math:`-\sum_i w_{ij} M_i^T B^T y_{ij}`.
 
         Returns the Hessian blocks (m, n_p, n_p) (one per column j of E, or per row i of D)
         and the gradient at zero, (m, n_p).
         """
-        m = self.m
+        m, lay = self.m, self.layout
         if self.diagonal_terms and self.n_groups == 1:
             return self._factor_system_diagonal(fixed, bases[0][0], solve_for)
-        t = self.layout.terms[:, 0]
-        zero = np.zeros((m, self.layout.n_p))
+        t, p, q, sgn = lay.terms.T
+        B = bases[0]
+        if solve_for == "E":  # M_i from the rows of D; sums over i
+            M = ((sgn * fixed[:, p]) @ self._scatter_E).reshape(m, lay.n_t, lay.n_p)
+        else:  # N_j from the columns of E; sums over j
+            M = ((sgn * fixed[q].T) @ self._scatter_D).reshape(m, lay.n_t, lay.n_p)
+        W = self.w2.reshape(m, m)  # (i, j)
+        G = np.swapaxes(B, 1, 2) @ B  # (n_groups, n_t, n_t)
+        Mt = np.swapaxes(M, 1, 2)
+        if self.n_groups == 1:
+            K = (Mt @ (G[0] @ M)).reshape(m, -1)  # (m, n_p^2): M^T G M of each row (column)
+            H = (W.T @ K if solve_for == "E" else W @ K).reshape(m, lay.n_p, lay.n_p)
+        else:  # the Gram matrix of each element's group
+            own = self.ii if solve_for == "E" else self.jj
+            K = Mt[own] @ (G[self.gid] @ M[own])  # (m^2, n_p, n_p)
+            H = (self.w2[:, None, None] * K).reshape(m, m, lay.n_p, lay.n_p).sum(axis=0 if solve_for == "E" else 1)
+        BY = self._apply_t(B, self.Yt).reshape(lay.n_t, m, m)  # [t, i, j]
         if solve_for == "E":
-            _, ev = self._term_values(fixed, zero.T)
-            P, axis = self.Pq, 0
+            g = -np.einsum("ij,itp,tij->jp", W, M, BY)
         else:
-            ev, _ = self._term_values(zero, fixed)
-            P, axis = self.Pp, 1
-        GT = self._term_gram(bases[0])
-        wv = self.w2[:, None] * ev
-        sv = (wv[:, :, None] * ev[:, None, :] * GT).reshape(m, m, t.size, t.size).sum(axis=axis)
-        H = P.T @ sv @ P
-        BY = self._apply_t(bases[0], self.Yt)
-        g = -((wv * BY.T[:, t]) @ P).reshape(m, m, -1).sum(axis=axis)
+            g = -np.einsum("ij,jtp,tij->ip", W, M, BY)
         return H, g
 
     def _factor_system_diagonal(self, fixed, B, solve_for):
