@@ -143,7 +143,7 @@ class PoleLayout:
         phi : ndarray, shape (n, n_states), complex
         dphi : ndarray, shape (n, n_d1), complex, or None for ``order`` 0
             Column kappa is d phi_{t} / d theta_a for (a, t) = ``d1[kappa]`` (complex columns only).
-        ddphi : ndarray, shape (n, n_d2), complex
+        ddphi : ndarray, shape (n, n_d2), complex, or None for ``order`` < 2
             d^2 phi_t / d theta_a d theta_b for (a, b, t) = ``d2[.]``.
         """
         s = np.asarray(s, dtype=complex)[:, None]
@@ -161,14 +161,17 @@ class PoleLayout:
         if not order:
             return np.concatenate(phi, axis=1), None, None
         d1 = [s * x**2]
-        d2 = [2.0 * s * x**3]
         if npair:
             g1, gb1 = g * y, gb * yb
-            g2, gb2 = 2 * g1 * y, 2 * gb1 * yb
             # per pair, columns in the order of d1: (sig, a), (om, a), (sig, b), (om, b)
             da = [0.5 * (g1 + gb1), 0.5j * (g1 - gb1)]
             db = [-0.5j * (g1 - gb1), 0.5 * (g1 + gb1)]
             d1.append(np.stack(da + db, axis=-1).reshape(s.shape[0], -1))
+        if order < 2:
+            return np.concatenate(phi, axis=1), np.concatenate(d1, axis=1), None
+        d2 = [2.0 * s * x**3]
+        if npair:
+            g2, gb2 = 2 * g1 * y, 2 * gb1 * yb
             # (sig sig, sig om, om om) for a, then for b
             dda = [0.5 * (g2 + gb2), 0.5j * (g2 - gb2), -0.5 * (g2 + gb2)]
             ddb = [-0.5j * (g2 - gb2), 0.5 * (g2 + gb2), 0.5j * (g2 - gb2)]
@@ -299,7 +302,7 @@ class MSCost:
         self.sel = np.zeros((lay.n_theta, len(lay.d1)))
         self.sel[lay.d1[:, 0], np.arange(len(lay.d1))] = 1.0
         self.same_t = (lay.d1[:, 1][:, None] == t[None, :]).astype(float)  # (n1, nT)
-        self._gauge_cache = None
+        self._gauge_cache = self._outer_cache = None
         # scatter of the term values into M[t, q] (D fixed) and N[t, p] (E fixed) of _factor_system
         self._scatter_E = np.zeros((nT, lay.n_t * lay.n_p))
         self._scatter_E[np.arange(nT), t * lay.n_p + q] = 1.0
@@ -309,11 +312,10 @@ class MSCost:
 
     # ------------------------------------------------------------------ pieces
     def bases(self, theta, order=2):
-        """Projected real bases of all groups: a list of B (n_groups, 2nk, n_t) and, for ``order``
-        >= 1, the first and second derivative columns (n_groups, 2nk, n_d1), (n_groups, 2nk, n_d2)."""
+        """Projected real bases of all groups: a list of B (n_groups, 2nk, n_t) and, up to ``order``,
+        the first and second derivative columns (n_groups, 2nk, n_d1), (n_groups, 2nk, n_d2)."""
         lay = self.layout
-        phi, d1, d2 = lay.basis(self.data.s, theta, order)
-        cols = [lay.real_columns(phi)] + ([lay.real_columns(d1), lay.real_columns(d2)] if order else [])
+        cols = [lay.real_columns(X) for X in lay.basis(self.data.s, theta, order)[:order + 1]]
         Qt = np.swapaxes(self.Qs, 1, 2)
         out = []
         for X in cols:
@@ -367,7 +369,8 @@ class MSCost:
             Real stacked factors ([Re, Im] for complex coefficients).
         order : {0, 1, 2}
         bases : list, optional
-            :meth:`bases` at theta with at least that order.
+            :meth:`bases` at theta with at least that order (order 1 for the Gauss-Newton
+            Hessian, ``exact=False``).
 
         Returns
         -------
@@ -382,8 +385,9 @@ class MSCost:
         bases = self.bases(theta, order) if bases is None else bases
         U = self.coefficients(D, E)
         R = self._apply(bases[0], U) - self.Yt
-        if order:
-            S0, S1, S2 = (self._apply_t(B, R) for B in bases[:3])
+        if order:  # projections of the residual on the basis and its derivatives (second: exact Hessian)
+            S0, S1, S2 = (self._apply_t(B, R) for B in bases[:3]) if order == 2 and exact else \
+                (*(self._apply_t(B, R) for B in bases[:2]), None)
         live = self.live
         f = float(self.c2[live] @ np.sum(R[:, live] ** 2, axis=0)) / self.f0
         out = {"f": f}
@@ -595,14 +599,9 @@ class MSCost:
         blk[:, m:, m:] -= 4 * re[:, None, None] * I
         blk[:, :m, m:] += 4 * im[:, None, None] * I
         blk[:, m:, :m] += 4 * im[:, None, None] * I
-        H = np.zeros((npp, npp, m, m))
-        for u, Cu in enumerate((Ca, Cb)):
-            for v, Cv in enumerate((Ca, Cb)):
-                if not (Cu.any() and Cv.any()):
-                    continue
-                W = (Cu[:, :, None] * Cv[:, None, :]).reshape(Cu.shape[0], -1)  # (n_g, npp^2)
-                H += (W.T @ blk[:, u * m:(u + 1) * m, v * m:(v + 1) * m].reshape(Cu.shape[0], -1)).reshape(
-                    npp, npp, m, m)
+        # H[(i, a), (j, b)] = sum over g and the parts u, v of C_u[g, a] C_v[g, b] blk[g, u i, v j]
+        blocks = blk.reshape(-1, 2, m, 2, m).transpose(1, 3, 0, 2, 4).reshape(4 * Ca.shape[0], m * m)
+        H = (self._gauge_outer().T @ blocks).reshape(npp, npp, m, m)
         return val, g.ravel(), H.transpose(2, 0, 3, 1).reshape(m * npp, m * npp)
 
     def _gauge_real(self, D, order):
@@ -619,6 +618,14 @@ class MSCost:
         ar = np.arange(n)
         H[:, ar, :, ar] = 8.0 * D.T[:, :, None] * D.T[:, None, :] + 4.0 * re[:, None, None] * np.eye(m)
         return val, g.ravel(), H.reshape(m * n, m * n)
+
+    def _gauge_outer(self):
+        """(4 n_g, n_p^2): the outer products C_u[g] C_v[g]^T of the gauge maps, (u, v) in (a, b)^2, stacked."""
+        if self._outer_cache is None:
+            Ca, Cb = self._gauge_maps()
+            self._outer_cache = np.concatenate([(Cu[:, :, None] * Cv[:, None, :]).reshape(Cu.shape[0], -1)
+                                                for Cu in (Ca, Cb) for Cv in (Ca, Cb)], axis=0)
+        return self._outer_cache
 
     def _gauge_maps(self):
         """(Ca, Cb) (n_g, n_p): the complex modal columns d_g = D (Ca[g] + i Cb[g]) whose scale is free."""
@@ -669,7 +676,7 @@ class MSCost:
         f, g (n_x,) or None, H (n_x, n_x) or None, E (n_p, m)
         """
         m, npp, nth = self.m, self.layout.n_p, self.layout.n_theta
-        bases = self.bases(theta, order)
+        bases = self.bases(theta, order if exact else min(order, 1))  # Gauss-Newton: no second derivatives
         HEE, gE = self._factor_system(D, bases, "E")
         E, HEEp = _pinv_solve(HEE, -gE[:, :, None], inverse=order == 2)
         E = E[:, :, 0].T
