@@ -169,10 +169,37 @@ def _callback_classes():
             np.frombuffer(res[0], dtype=float)[:] = lam_f * np.asarray(self.oracle(x, 2))[self.lower]
             return 0
 
-    return Level, LagrangianHessian
+    class Monitor(ca.Callback):
+        """IPOPT's intermediate callback: ``monitor(f)`` once per iteration, a true value stops the solve."""
+
+        def __init__(self, name, monitor, n, n_g):
+            ca.Callback.__init__(self)
+            self.monitor, self.n, self.n_g = monitor, n, n_g
+            self.construct(name, {})
+
+        def get_n_in(self):
+            return ca.nlpsol_n_out()
+
+        def get_n_out(self):
+            return 1
+
+        def get_name_in(self, i):
+            return ca.nlpsol_out(i)
+
+        def get_name_out(self, i):
+            return "ret"
+
+        def get_sparsity_in(self, i):
+            size = {"x": self.n, "lam_x": self.n, "f": 1, "g": self.n_g, "lam_g": self.n_g}.get(ca.nlpsol_out(i))
+            return ca.Sparsity(0, 0) if size is None else ca.Sparsity.dense(size, 1)
+
+        def eval(self, arg):
+            return [1 if self.monitor(float(arg[ca.nlpsol_out().index("f")])) else 0]
+
+    return Level, LagrangianHessian, Monitor
 
 
-def callback_nlp(name, n, oracle, A=None, options=None):
+def callback_nlp(name, n, oracle, A=None, options=None, monitor=None):
     r"""An IPOPT solver of :math:`\min f(x)` s.t. linear constraints :math:`A x \in [lbg, ubg]`, bounds on x.
 
     f, its gradient and its exact Hessian come from Python (``oracle``) through CasADi
@@ -193,6 +220,10 @@ def callback_nlp(name, n, oracle, A=None, options=None):
         Linear constraint matrix (the constraints add nothing to the Hessian).
     options : dict, optional
         Options of ``casadi.nlpsol`` (``ipopt.*`` keys included).
+    monitor : callable, optional
+        ``monitor(f)``, called by IPOPT once per iteration (iteration 0 included) with the
+        objective; a true value stops the solve (status ``User_Requested_Stop``: the monitor
+        has to remember that it asked, a Ctrl-C ends with that status too).
 
     Returns
     -------
@@ -201,15 +232,18 @@ def callback_nlp(name, n, oracle, A=None, options=None):
     """
     import casadi as ca
 
-    Level, LagrangianHessian = _callback_classes()
+    Level, LagrangianHessian, Monitor = _callback_classes()
     f = Level(f"{name}_f", oracle, n)
     A = np.zeros((0, n)) if A is None else np.asarray(A, dtype=float).reshape(-1, n)
     hess = LagrangianHessian(f"{name}_hess", oracle, n, A.shape[0])
     x = ca.MX.sym("x", n)
     g = ca.mtimes(ca.sparsify(ca.DM(A)), x) if A.shape[0] else ca.MX.zeros(0, 1)
+    extra = {}
+    if monitor is not None:
+        extra["iteration_callback"] = Monitor(f"{name}_monitor", monitor, n, A.shape[0])
     solver = ca.nlpsol(name, "ipopt", {"x": x, "f": f(x), "g": g},
-                       {"print_time": False, "hess_lag": hess, **(options or {})})
-    return _Solver(solver, (f, hess))
+                       {"print_time": False, "hess_lag": hess, **extra, **(options or {})})
+    return _Solver(solver, (f, hess, *extra.values()))
 
 
 class _Solver:

@@ -19,7 +19,16 @@ structure is used:
   Gauss-Newton part of the Hessian (positive semi-definite) by default: the exact
   Hessian's negative curvature far from a minimum makes IPOPT regularise it heavily and
   crawl. Gauss-Newton converges linearly where a residual is left, so a point is also
-  accepted once the cost no longer changes (to 1e-9 over three iterations). The Hessian
+  accepted once the cost no longer changes (to 1e-9 over three iterations), and a run whose
+  lowest cost fell by less than 1 % over its last 50 iterations (an IPOPT iteration callback
+  watches it) goes on with the exact Hessian from its iterate and multipliers, quadratically
+  convergent near a minimum: on the 10-mode DLM table the winning start of the 4-pole fit
+  takes 84 instead of 235 iterations, one start with 8 poles 129 instead of 652, for the same
+  minimum (J_modal to 1e-6). A run that stalls with the exact Hessian too (or with
+  ``hessian="exact"``) stops there with the status ``"Stalled"``, not converged (warned): the
+  compressible compressor row at phase number 0 with 10 states, whose real poles drift
+  outward together along their separation constraints, had its J still falling by 0.25 % per
+  50 Gauss-Newton iterations at the 1000-iteration limit. The Hessian
   is damped by :math:`10^{-12}` of its largest diagonal entry (Levenberg-Marquardt): a
   start whose states are hardly used has a nearly singular Hessian, and without the
   damping IPOPT's first step and inertia test there followed the rounding of the data, so
@@ -105,6 +114,10 @@ _TIE = 1e-8  # J of two starts closer than this (relative) are a tie: the earlie
 _EXACT = 1e-9  # or by less than this fraction of J without lags (exact data: J at rounding level)
 #: pairs are ordered by omega + _PAIR_WEIGHT |sigma| (the 1-norm of sigma + i omega) and kept apart by its ratio
 _PAIR_WEIGHT = 1.0
+#: a run stalls when J^2 fell by less than _STALL_RTOL (relative) over its last _STALL_WINDOW iterations
+_STALL_WINDOW = 50
+_STALL_RTOL = 1e-2
+_STALLED = "Stalled"
 _NLS_ONLY = ("initial", "complex_pairs", "pole_separation", "max_iter", "tol", "start_sweeps", "ipopt_options",
              "hessian", "screen_iterations", "split_pairs", "pair_damping")
 _ALS_ONLY = ("als_iterations",)
@@ -145,6 +158,27 @@ def _balance(D, E):
 _HESSIANS = ("gauss-newton", "exact")
 
 
+class _Stall:
+    """IPOPT iteration monitor: stops a run whose lowest cost fell by less than ``rtol`` (relative) over its
+    last ``window`` iterations, at an iterate with that lowest cost (IPOPT's cost may rise for a while)."""
+
+    def __init__(self, window=None, rtol=None):
+        self.window = int(_STALL_WINDOW if window is None else window)
+        self.rtol = float(_STALL_RTOL if rtol is None else rtol)
+        self.reset()
+
+    def reset(self):
+        self.best, self.stopped = [], False  # the lowest cost up to each iteration
+
+    def __call__(self, f):
+        low = min(f, self.best[-1]) if self.best else f
+        self.best.append(low)
+        if (len(self.best) > self.window and f <= low
+                and self.best[-1 - self.window] - low <= self.rtol * abs(low)):
+            self.stopped = True
+        return self.stopped
+
+
 class _NLSProblem:
     r"""IPOPT on (poles, D) with E and the polynomial part eliminated (:class:`rfa._ms_cost.MSCost`).
 
@@ -160,6 +194,8 @@ class _NLSProblem:
                  hessian="gauss-newton", damping=_DAMPING, pair_damping=0.0):
         self.data, self.layout, self.bounds, self.separation = data, layout, bounds, float(separation)
         self.hessian, self.damping = hessian, float(damping)
+        self._exact = hessian == "exact"  # the Hessian the oracle gives now (Gauss-Newton runs may switch)
+        self._monitor = _Stall()
         self.pair_damping = float(pair_damping)
         self.cost = MSCost(data, layout)
         self.gauge_weight = float(gauge)
@@ -212,7 +248,9 @@ class _NLSProblem:
                 opts.update(_WARM_START)
             t0 = time.perf_counter()
             self._solvers[key] = ipopt.callback_nlp("minimum_state", self.nx, self._oracle, self._A,
-                                                    {f"ipopt.{k}": v for k, v in opts.items()})
+                                                    {f"ipopt.{k}": v for k, v in opts.items()},
+                                                    monitor=self._monitor)
+            self._solvers[key].max_iter = int(max_iter)
             self.build_time += time.perf_counter() - t0
         return self._solvers[key]
 
@@ -223,10 +261,10 @@ class _NLSProblem:
 
     def _oracle(self, x, order):
         key, have, val = self._cache
-        if key != x.tobytes() or have < min(order, 1) * 2:
+        if key != (x.tobytes(), self._exact) or have < min(order, 1) * 2:
             theta, D = self.split(x)
             f, g, H, _ = self.cost.reduced(theta, D, 2 if order else 0, gauge_weight=self.gauge_weight,
-                                           exact=self.hessian == "exact")
+                                           exact=self._exact)
             nth = self.layout.n_theta
             if g is not None:
                 g[:nth] *= self.kref
@@ -236,7 +274,7 @@ class _NLSProblem:
                 # definite curvature, so that IPOPT's step and inertia test do not follow rounding
                 H[np.diag_indices_from(H)] += self.damping * max(float(np.max(np.diag(H))), 0.0)
             val = (f, g, H)
-            self._cache = (x.tobytes(), 2 if order else 0, val)
+            self._cache = ((x.tobytes(), self._exact), 2 if order else 0, val)
         return val[order]
 
     def feasible(self, theta, D):
@@ -308,21 +346,48 @@ class _NLSProblem:
                                     {"lam_x0": run["_lam_x"], "lam_g0": run["_lam_g"]}, screened=False)
         st.update(iterations=run["iterations"] + st["iterations"], time=run["time"] + st["time"], resumed=True,
                   screened_J=run["J"], ipopt_time=run["ipopt_time"] + st["ipopt_time"])
+        if "exact_hessian_from" in st:  # counted from the start of the run
+            st["exact_hessian_from"] += run["iterations"]
         return theta, D, E, st
+
+    def _ipopt(self, solver, x0, warm):
+        """One IPOPT call under the stall monitor: (out, status, iterations)."""
+        self._monitor.reset()
+        out, stats = ipopt.solve(solver, x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=0.0, ubg=np.inf, **warm)
+        status = stats.get("return_status", "unknown")
+        if self._monitor.stopped and status == "User_Requested_Stop":
+            status = _STALLED
+        return out, status, int(stats.get("iter_count", -1))
 
     def _run(self, solver, x0, warm, screened):
         t0 = time.perf_counter()
-        out, stats = ipopt.solve(solver, x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=0.0, ubg=np.inf, **warm)
+        out, status, its = self._ipopt(solver, x0, warm)
+        switched = None
+        limit = int(solver.max_iter)
+        if status == _STALLED and not self._exact and its < limit:
+            # Gauss-Newton converges linearly where a residual is left: the exact Hessian from its
+            # iterate and multipliers (quadratic convergence near a minimum) for the iterations left
+            switched = its
+            self._exact = True
+            try:
+                out, status, more = self._ipopt(self._solver(limit - its, warm=True), np.asarray(out["x"]).ravel(),
+                                                {"lam_x0": out["lam_x"], "lam_g0": out["lam_g"]})
+            finally:
+                self._exact = self.hessian == "exact"
+            its += more
+            log.info("MS-NLS: Gauss-Newton stalled after %d iterations; exact Hessian: %s in %d more", switched,
+                     status, more)
         # the bounds hold to IPOPT's bound_relax_factor: clip onto the stable intervals
         x = np.clip(np.asarray(out["x"], dtype=float).ravel(), self.lbx, self.ubx)
         theta, D = self.split(x)
         E = self.cost.best_E(theta, D)
         f = self.cost.evaluate(theta, D, E, 0)["f"]
-        status = stats.get("return_status", "unknown")
-        st = {"status": status, "success": bool(stats.get("success", False)),
-              "iterations": int(stats.get("iter_count", -1)), "J": float(np.sqrt(f * self.cost.f0)),
+        st = {"status": status, "success": status in _SUCCESS,
+              "iterations": its, "J": float(np.sqrt(f * self.cost.f0)),
               "time": time.perf_counter() - t0,
               "screened": bool(screened and status == "Maximum_Iterations_Exceeded")}
+        if switched is not None:
+            st["exact_hessian_from"] = switched
         st["ipopt_time"] = st["time"]
         if st["screened"]:  # what resume needs (not kept in fit_info)
             st.update(_x=x, _lam_x=np.asarray(out["lam_x"]).ravel(), _lam_g=np.asarray(out["lam_g"]).ravel())
@@ -741,6 +806,10 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
         default: from the starts IPOPT then takes full steps where the exact Hessian's
         negative curvature made it regularise and crawl, 86 against 177 iterations on a
         16-pole Goland fit), or the exact one (quadratic convergence near a minimum).
+        A Gauss-Newton run whose lowest J^2 falls by less than 1 % over 50 iterations is
+        continued with the exact Hessian (``fit_info["restarts"][i]["exact_hessian_from"]``:
+        the iteration of the switch); a run that stalls so with the exact Hessian ends with
+        the status ``"Stalled"`` (not converged).
     als_iterations : int
         Sweep limit of the ALS method.
     start_sweeps : int
@@ -764,7 +833,8 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
         J (Appendix A, as :func:`rfa.fit_error`), J_modal, the minimised J of the
         normalisation used (``J_modal`` or ``J_appendix_a``), restarts (start, J, status,
         iterations, time (start included) and ipopt_time of each; ``screened`` for starts stopped by the screening,
-        ``resumed`` and ``screened_J`` for the one continued), time, build_time, pole_bounds, poles_at_bounds,
+        ``resumed`` and ``screened_J`` for the one continued, ``exact_hessian_from`` for runs that went
+        on with the exact Hessian), time, build_time, pole_bounds, poles_at_bounds,
         poles_below_data (magnitudes below the smallest tabulated nonzero k), options.
 
     Raises

@@ -456,11 +456,22 @@ class MSCost:
             off = a2 != b2
             np.add.at(Htt, (b2[off], a2[off]), tt2[off])
         # pole-factor blocks: Gauss-Newton (G1t) and second-order (residual on the derivative columns)
-        br = (w2[:, None] * V)[:, :, None] * G1T  # (m^2, n1, nT)
-        if exact:
-            br = br + (w2[None] * S1).T[:, :, None] * self.same_t[None]
-        yD = (br * eF[:, None, :]).reshape(m, m, len(a1), t.size).sum(axis=1)  # (m_i, n1, nT)
-        yE = (br * eK[:, None, :]).reshape(m, m, len(a1), t.size).sum(axis=0)  # (m_j, n1, nT)
+        n1 = len(a1)
+        if G1T.shape[0] == 1:  # one weight group: the sums over j (over i) as products of the element rows
+            wV3 = wV.reshape(m, m, n1)
+            eF3, eK3 = eF.reshape(m, m, nT), eK.reshape(m, m, nT)
+            yD = G1T * (np.swapaxes(wV3, 1, 2) @ eF3)  # (m_i, n1, nT)
+            yE = G1T * (np.swapaxes(wV3, 0, 1).transpose(0, 2, 1) @ np.swapaxes(eK3, 0, 1))  # (m_j, n1, nT)
+            if exact:
+                wS3 = (w2[None] * S1).T.reshape(m, m, n1)
+                yD += self.same_t * (np.swapaxes(wS3, 1, 2) @ eF3)
+                yE += self.same_t * (np.swapaxes(wS3, 0, 1).transpose(0, 2, 1) @ np.swapaxes(eK3, 0, 1))
+        else:
+            br = wV[:, :, None] * G1T  # (m^2, n1, nT)
+            if exact:
+                br = br + (w2[None] * S1).T[:, :, None] * self.same_t[None]
+            yD = (br * eF[:, None, :]).reshape(m, m, n1, nT).sum(axis=1)  # (m_i, n1, nT)
+            yE = (br * eK[:, None, :]).reshape(m, m, n1, nT).sum(axis=0)  # (m_j, n1, nT)
         tD = (self.sel @ yD @ self.Pp).transpose(1, 0, 2)
         tE = (self.sel @ yE @ self.Pq).transpose(1, 0, 2)
         return {"tt": Htt, "tD": tD, "tE": tE, "DD": DD, "EE": EE,

@@ -100,6 +100,38 @@ def test_starts_are_screened_and_the_best_one_continued():
         rfa.fit_minimum_state(tab, 2, screen_iterations=0)
 
 
+def test_stall_monitor_stops_on_a_plateau_at_its_lowest_point():
+    from rfa._minimum_state import _Stall
+
+    steady = _Stall(window=5, rtol=1e-2)
+    assert not any(steady(0.9**i) for i in range(40))  # 10 % per iteration: never stalled
+    flat = _Stall(window=5, rtol=1e-2)
+    calls = [flat(1.0 + 1e-4 * (10 - i)) for i in range(10)]  # 0.1 % over 5 iterations
+    assert calls.index(True) == 5 and flat.stopped
+    bump = _Stall(window=5, rtol=1e-2)
+    costs = [1.0, 0.999, 0.998, 0.997, 0.996, 1.2, 0.995]  # stalled from the sixth, which has risen
+    assert [bump(f) for f in costs] == [False] * 6 + [True]  # stopped at the next lowest cost instead
+
+
+def test_gauss_newton_tail_is_finished_by_the_exact_hessian(nastran_like, monkeypatch):
+    """The 10-mode DLM table with 4 poles keeps a large residual: Gauss-Newton converges linearly there and
+    its winning start crawled for 235 iterations. Once the cost falls by less than 1 % in 50 iterations the
+    exact Hessian takes over from the iterate: the same minimum (reference: the same fit with the stall rule
+    off, Gauss-Newton to its own convergence) in fewer iterations."""
+    import rfa._minimum_state as ms
+
+    tab = nastran_like.gaf(mach=0.5)
+    model = rfa.fit_minimum_state(tab, 4)
+    kept = [r for r in model.fit_info["restarts"] if r["status"] in ("Solve_Succeeded", "Solved_To_Acceptable_Level")]
+    assert model.fit_info["converged"] and any("exact_hessian_from" in r for r in kept)
+    monkeypatch.setattr(ms, "_STALL_WINDOW", 10**6)
+    ref = rfa.fit_minimum_state(tab, 4)
+    assert model.fit_info["J_modal"] == pytest.approx(ref.fit_info["J_modal"], rel=1e-6)
+    np.testing.assert_allclose(np.sort(model.poles), np.sort(ref.poles), rtol=1e-4)
+    its = [sum(r["iterations"] for r in m.fit_info["restarts"]) for m in (model, ref)]
+    assert its[0] < its[1]
+
+
 def test_continuation_start_and_fit_info_round_trip(tmp_path):
     poles = -np.geomspace(0.1, 1.0, 3)
     tab, _ = _known(2, poles, seed=5, nk=20)
