@@ -13,7 +13,13 @@ Tables:
   relative difference of the poles from the ``DLM`` fit);
 * ``compressor n0``, ``compressor n1``: the main job's compressor row
   (``flutter.study.compressor_row_cases()``: 3 blade modes, 16 k, phase numbers 0 and 1; the
-  complex phase number 1 fitted two-sided with its backward table).
+  complex phase number 1 fitted two-sided with its backward table);
+* ``compressor M0.5 n0``, ``compressor M0.5 n1``: the same row at the paper's inlet Mach number
+  0.5 (``compressor_row_cases(mach=0.5)``, compressible cascade strips, acoustic cut-on cusps):
+  their rows are the pole selection of ``flutter study compressor --mach 0.5``
+  (:func:`rfa.select_poles` with the case's formulation ``ms-complex``, up to 10 states, J <= 0.01,
+  one start per size, ``pair_damping`` 0.05), all sizes together: the chosen model's states and
+  J, the IPOPT iterations and runs (starts and split refits) summed over the sizes.
 
 For every fit the table gives the states, J of Appendix A and the modal J (scale-free, the
 fits' default cost), the error of the state-space flutter speed against double scanning
@@ -80,13 +86,23 @@ def tables():
         n = case.meta["phase_number"]
         out[f"compressor n{n}"] = dict(table=case.table, system=case.system, speeds=case.velocities,
                                        backward=case.backward_table)
+    for case in compressor_row_cases(mach=0.5):
+        n = case.meta["phase_number"]
+        out[f"compressor M0.5 n{n}"] = dict(table=case.table, system=case.system, speeds=case.velocities,
+                                            backward=case.backward_table, selection=_selection_options(case))
     return out
 
 
+def _selection_options(case):
+    """The pole selection options of a study case (as flutter.study runs it)."""
+    return dict(formulation=case.formulation, max_states=case.max_states, tol=case.tol, restarts=case.restarts,
+                **case.fit_options)
+
+
 SIZES = {"section": (4,), "Goland": (8, 16), "DLM": (4, 8), "DLM x 1e-3": (8,), "compressor n0": (4, 8),
-         "compressor n1": (4, 8)}
+         "compressor n1": (4, 8), "compressor M0.5 n0": (), "compressor M0.5 n1": ()}
 VF_SIZES = {"section": (2, 4), "Goland": (8,), "DLM": (8,), "DLM x 1e-3": (), "compressor n0": (4,),
-            "compressor n1": ()}  # vector fitting does not fit two travelling directions
+            "compressor n1": (), "compressor M0.5 n0": (), "compressor M0.5 n1": ()}  # vf: not two-sided
 
 
 # ------------------------------------------------------------------ flutter
@@ -236,6 +252,80 @@ def baseline_rows(path, name, case, V_pk, sizes):
     return rows
 
 
+# ------------------------------------------------------------------ pole selections (the Mach 0.5 compressor)
+def _selection(table, backward, options):
+    """select_poles as the study runs it: (chosen model or the lowest J, totals over the sizes)."""
+    options = dict(options)
+    sel = rfa.select_poles(table, formulation=options.pop("formulation"), backward_table=backward, **options)
+    model = sel.model if sel.model is not None else min(sel.points, key=lambda pt: pt.J).model
+    runs = [r for pt in sel.points for r in pt.model.fit_info.get("restarts", [])]
+    totals = dict(iterations=sum(int(r.get("iterations", 0)) for r in runs), runs=len(runs),
+                  splits=sum(str(r.get("start", "")).startswith("split") for r in runs),
+                  ipopt_time=sum(float(r.get("ipopt_time", r.get("time", 0.0))) for r in runs),
+                  sizes=len(sel.points), not_converged=[pt.n_states for pt in sel.points if not pt.converged])
+    return model, totals
+
+
+def _selection_row(name, label, model, totals, wall, cpu, case, V_pk, extra=""):
+    r = row(name, label, model, wall, cpu, case, V_pk)
+    its = totals["iterations"]
+    nc = totals["not_converged"]
+    note = (f"{totals['sizes']} sizes, {totals['runs']} IPOPT runs ({totals['splits']} split refits)"
+            + (f"; not converged: {nc} states" if nc else "") + (f"; {extra}" if extra else ""))
+    r.update(poles=model.n_states, iterations=its, starts=totals["runs"],
+             ms_per_iteration=1e3 * totals["ipopt_time"] / its if its else None,
+             note="; ".join(x for x in (note, r["note"]) if x))
+    return r
+
+
+def selection_rows(name, case, V_pk, baseline=None):
+    """The study's pole selection on ``case`` by this checkout, and by ``baseline`` (a subprocess) after it."""
+    opts = case["selection"]
+    label = f"selection {opts['formulation']} <= {opts['max_states']}"
+    (model, totals), wall, cpu = _timed(lambda: _selection(case["table"], case.get("backward"), opts))
+    rows = [_selection_row(name, label, model, totals, wall, cpu, case, V_pk)]
+    print(_line(rows[-1]), flush=True)
+    if baseline:
+        with tempfile.TemporaryDirectory() as tmp:
+            files = [os.path.join(tmp, "table.npz"), os.path.join(tmp, "backward.npz")]
+            case["table"].save(files[0])
+            if case.get("backward") is not None:
+                case["backward"].save(files[1])
+            out = [os.path.join(tmp, "model.npz"), os.path.join(tmp, "totals.json")]
+            env = {**os.environ, "PYTHONPATH": str(baseline), "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
+            subprocess.run([sys.executable, "-c", _BASELINE_SELECTION, *files, json.dumps(opts), *out], env=env,
+                           check=True, cwd=tmp)
+            model, _ = rfa.load_model(out[0])
+            t = json.load(open(out[1]))
+            rows.append(_selection_row(name, label + " (baseline)", model, t["totals"], t["wall"], t["cpu"], case,
+                                       V_pk, extra=str(baseline)))
+            print(_line(rows[-1]), flush=True)
+    return rows
+
+
+_BASELINE_SELECTION = """
+import json, os, sys, time, warnings
+import numpy as np, rfa
+from threadpoolctl import threadpool_limits
+tab = rfa.GAFTable.load(sys.argv[1])
+back = rfa.GAFTable.load(sys.argv[2]) if os.path.exists(sys.argv[2]) else None
+opts = json.loads(sys.argv[3])
+with threadpool_limits(1), warnings.catch_warnings():
+    warnings.simplefilter("ignore")
+    t0, c0 = time.perf_counter(), time.process_time()
+    sel = rfa.select_poles(tab, formulation=opts.pop("formulation"), backward_table=back, **opts)
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+model = sel.model if sel.model is not None else min(sel.points, key=lambda pt: pt.J).model
+runs = [r for pt in sel.points for r in pt.model.fit_info.get("restarts", [])]
+totals = dict(iterations=sum(int(r.get("iterations", 0)) for r in runs), runs=len(runs),
+              splits=sum(str(r.get("start", "")).startswith("split") for r in runs),
+              ipopt_time=sum(float(r.get("ipopt_time", r.get("time", 0.0))) for r in runs),
+              sizes=len(sel.points), not_converged=[pt.n_states for pt in sel.points if not pt.converged])
+model.save(sys.argv[4])
+json.dump({"wall": wall, "cpu": cpu, "totals": totals}, open(sys.argv[5], "w"))
+"""
+
+
 # ------------------------------------------------------------------ output
 def _fmt(c, v):
     if v is None or (isinstance(v, float) and not np.isfinite(v)):
@@ -299,6 +389,8 @@ def main(argv=None):
             rows += new
             if args.baseline:
                 rows += baseline_rows(args.baseline, name, case, V_pk, SIZES[name])
+            if "selection" in case:
+                rows += selection_rows(name, case, V_pk, baseline=args.baseline)
             rows += vf_rows(name, case, V_pk, VF_SIZES[name])
     print()
     print_table(rows)
