@@ -24,11 +24,11 @@ structure is used:
   watches it) goes on with the exact Hessian from its iterate and multipliers, quadratically
   convergent near a minimum: on the 10-mode DLM table the winning start of the 4-pole fit
   takes 84 instead of 235 iterations, one start with 8 poles 129 instead of 652, for the same
-  minimum (J_modal to 1e-6). A run that stalls with the exact Hessian too (or with
-  ``hessian="exact"``) stops there with the status ``"Stalled"``, not converged (warned): the
-  compressible compressor row at phase number 0 with 10 states, whose real poles drift
-  outward together along their separation constraints, had its J still falling by 0.25 % per
-  50 Gauss-Newton iterations at the 1000-iteration limit. The Hessian
+  minimum (J_modal to 1e-6). The exact Hessian then runs to convergence or to ``max_iter``
+  (in all): stopping it too when it stalled raised J where the fit has no minimum within reach
+  (the compressible compressor row at phase number 0 with 10 states, whose real poles drift
+  outward together along their separation constraints: J 0.027 against 0.022 at the
+  1000-iteration limit). The Hessian
   is damped by :math:`10^{-12}` of its largest diagonal entry (Levenberg-Marquardt): a
   start whose states are hardly used has a nearly singular Hessian, and without the
   damping IPOPT's first step and inertia test there followed the rounding of the data, so
@@ -167,10 +167,12 @@ class _Stall:
         self.rtol = float(_STALL_RTOL if rtol is None else rtol)
         self.reset()
 
-    def reset(self):
-        self.best, self.stopped = [], False  # the lowest cost up to each iteration
+    def reset(self, active=True):
+        self.best, self.stopped, self.active = [], False, bool(active)  # the lowest cost up to each iteration
 
     def __call__(self, f):
+        if not self.active:
+            return False
         low = min(f, self.best[-1]) if self.best else f
         self.best.append(low)
         if (len(self.best) > self.window and f <= low
@@ -351,8 +353,8 @@ class _NLSProblem:
         return theta, D, E, st
 
     def _ipopt(self, solver, x0, warm):
-        """One IPOPT call under the stall monitor: (out, status, iterations)."""
-        self._monitor.reset()
+        """One IPOPT call, under the stall monitor with the Gauss-Newton Hessian: (out, status, iterations)."""
+        self._monitor.reset(active=not self._exact)
         out, stats = ipopt.solve(solver, x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=0.0, ubg=np.inf, **warm)
         status = stats.get("return_status", "unknown")
         if self._monitor.stopped and status == "User_Requested_Stop":
@@ -377,6 +379,8 @@ class _NLSProblem:
             its += more
             log.info("MS-NLS: Gauss-Newton stalled after %d iterations; exact Hessian: %s in %d more", switched,
                      status, more)
+        elif status == _STALLED:  # stalled at the iteration limit itself: nothing left to switch to
+            status = "Maximum_Iterations_Exceeded"
         # the bounds hold to IPOPT's bound_relax_factor: clip onto the stable intervals
         x = np.clip(np.asarray(out["x"], dtype=float).ravel(), self.lbx, self.ubx)
         theta, D = self.split(x)
@@ -808,8 +812,7 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
         16-pole Goland fit), or the exact one (quadratic convergence near a minimum).
         A Gauss-Newton run whose lowest J^2 falls by less than 1 % over 50 iterations is
         continued with the exact Hessian (``fit_info["restarts"][i]["exact_hessian_from"]``:
-        the iteration of the switch); a run that stalls so with the exact Hessian ends with
-        the status ``"Stalled"`` (not converged).
+        the iteration of the switch).
     als_iterations : int
         Sweep limit of the ALS method.
     start_sweeps : int
