@@ -24,11 +24,12 @@ structure is used:
   watches it) goes on with the exact Hessian from its iterate and multipliers, quadratically
   convergent near a minimum: on the 10-mode DLM table the winning start of the 4-pole fit
   takes 84 instead of 235 iterations, one start with 8 poles 129 instead of 652, for the same
-  minimum (J_modal to 1e-6). The exact Hessian then runs to convergence or to ``max_iter``
-  (in all): stopping it too when it stalled raised J where the fit has no minimum within reach
-  (the compressible compressor row at phase number 0 with 10 states, whose real poles drift
-  outward together along their separation constraints: J 0.027 against 0.022 at the
-  1000-iteration limit). The Hessian
+  minimum (J_modal to 1e-6). When the exact Hessian has not converged within 50 iterations
+  there is no minimum within its reach (the compressible compressor row at phase number 0 with
+  10 states: its real poles drift outward together along their separation constraints, J
+  still falling by 0.25 % per 50 iterations at the 1000-iteration limit), and Gauss-Newton
+  goes on from its iterate (the exact Hessian run to the limit there ended at J 0.027 instead
+  of 0.022). The Hessian
   is damped by :math:`10^{-12}` of its largest diagonal entry (Levenberg-Marquardt): a
   start whose states are hardly used has a nearly singular Hessian, and without the
   damping IPOPT's first step and inertia test there followed the rounding of the data, so
@@ -352,9 +353,10 @@ class _NLSProblem:
             st["exact_hessian_from"] += run["iterations"]
         return theta, D, E, st
 
-    def _ipopt(self, solver, x0, warm):
-        """One IPOPT call, under the stall monitor with the Gauss-Newton Hessian: (out, status, iterations)."""
-        self._monitor.reset(active=not self._exact)
+    def _ipopt(self, solver, x0, warm, watch=True):
+        """One IPOPT call, under the stall monitor with the Gauss-Newton Hessian (``watch``): (out, status,
+        iterations)."""
+        self._monitor.reset(active=watch and not self._exact)
         out, stats = ipopt.solve(solver, x0=x0, lbx=self.lbx, ubx=self.ubx, lbg=0.0, ubg=np.inf, **warm)
         status = stats.get("return_status", "unknown")
         if self._monitor.stopped and status == "User_Requested_Stop":
@@ -368,17 +370,23 @@ class _NLSProblem:
         limit = int(solver.max_iter)
         if status == _STALLED and not self._exact and its < limit:
             # Gauss-Newton converges linearly where a residual is left: the exact Hessian from its
-            # iterate and multipliers (quadratic convergence near a minimum) for the iterations left
+            # iterate and multipliers (quadratic convergence near a minimum), for _STALL_WINDOW iterations
             switched = its
             self._exact = True
             try:
-                out, status, more = self._ipopt(self._solver(limit - its, warm=True), np.asarray(out["x"]).ravel(),
+                out, status, more = self._ipopt(self._solver(min(_STALL_WINDOW, limit - its), warm=True),
+                                                np.asarray(out["x"]).ravel(),
                                                 {"lam_x0": out["lam_x"], "lam_g0": out["lam_g"]})
             finally:
                 self._exact = self.hessian == "exact"
             its += more
             log.info("MS-NLS: Gauss-Newton stalled after %d iterations; exact Hessian: %s in %d more", switched,
                      status, more)
+            if status == "Maximum_Iterations_Exceeded" and its < limit:
+                # no minimum within its reach (poles drifting along their constraints): Gauss-Newton goes on
+                out, status, more = self._ipopt(self._solver(limit - its, warm=True), np.asarray(out["x"]).ravel(),
+                                                {"lam_x0": out["lam_x"], "lam_g0": out["lam_g"]}, watch=False)
+                its += more
         elif status == _STALLED:  # stalled at the iteration limit itself: nothing left to switch to
             status = "Maximum_Iterations_Exceeded"
         # the bounds hold to IPOPT's bound_relax_factor: clip onto the stable intervals
@@ -812,7 +820,8 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
         16-pole Goland fit), or the exact one (quadratic convergence near a minimum).
         A Gauss-Newton run whose lowest J^2 falls by less than 1 % over 50 iterations is
         continued with the exact Hessian (``fit_info["restarts"][i]["exact_hessian_from"]``:
-        the iteration of the switch).
+        the iteration of the switch), and with Gauss-Newton again if that has not converged
+        within 50 iterations.
     als_iterations : int
         Sweep limit of the ALS method.
     start_sweeps : int
