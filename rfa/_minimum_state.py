@@ -764,7 +764,9 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
         Largest number of starts (NLS: continuation when ``initial`` is given, the given
         ``initial_poles``, log-spaced poles, Roger-SVD, relocated poles with pairs, then
         seeded random starts; they stop once two reach the same J to 1e-5. ALS: random
-        pole sets, all run). The best J is kept.
+        pole sets, all run). The best J is kept. ``initial_poles`` count among them, so that
+        with ``restarts=1`` the warm start given is the one fitted; ``initial`` (continuation)
+        comes on top, so that with ``restarts=1`` log-spaced poles are tried beside it.
     screen_iterations : int or None
         NLS with several starts: IPOPT iterations of each start before only the best start
         that has not converged is continued (to ``max_iter`` in all); None runs every
@@ -780,7 +782,8 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
     match_steady : bool
         A0 = A(0) exactly when k = 0 is tabulated (otherwise A0 is fitted).
     initial_poles : array_like, shape (n_poles,), optional
-        Extra start (NLS; complex pairs as their two conjugates) or the first pole set (ALS).
+        Warm start (NLS; complex pairs as their two conjugates), the first of ``restarts``
+        starts (``restarts=1``: the only one), or the first pole set (ALS).
     initial : rfa.MinimumStateModel, optional
         NLS: a fit with n_poles - 1 real poles on the same table: continuation start.
     complex_coefficients : bool, optional
@@ -972,7 +975,12 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
         starts.append(("relocated", relocated))
     while len(starts) < restarts:
         starts.append(("random", lambda: swept(_random_theta(data, layout, bounds, rng))))
-    starts = starts[:max(restarts, 1 + (initial is not None) + (theta_init is not None))]
+    # the user's initial_poles count among the restarts (restarts=1: that warm start alone is fitted);
+    # the continuation start comes on top of them (the sweep's continuation and log-spaced poles)
+    if theta_init is not None:
+        starts = starts[:restarts + (initial is not None)]
+    else:
+        starts = starts[:max(restarts, 1 + (initial is not None))]
     # one start is screened too when its pairs may split (the split is tried from the screened iterate first)
     single = len(starts) == 1 and not (split_pairs and layout.n_pairs)
     screen = None if single or screen_iterations is None else screen_iterations

@@ -100,6 +100,17 @@ def test_starts_are_screened_and_the_best_one_continued():
         rfa.fit_minimum_state(tab, 2, screen_iterations=0)
 
 
+def test_initial_poles_with_one_restart_is_the_start_fitted():
+    """A warm start (as fit_for_flutter gives every fit of its loop) is fitted alone with restarts=1: no
+    log-spaced start beside it, no screening; from poles 20 % off it reaches the exact poles of the data."""
+    poles = -np.geomspace(0.05, 1.5, 6)
+    tab, _ = _known(3, poles, seed=1, nk=40)
+    warm = rfa.fit_minimum_state(tab, 6, restarts=1, initial_poles=1.2 * poles)
+    runs = warm.fit_info["restarts"]
+    assert [r["start"] for r in runs] == ["initial_poles"] and not runs[0]["screened"]
+    np.testing.assert_allclose(np.sort(warm.poles), np.sort(poles), rtol=1e-5)
+    two = rfa.fit_minimum_state(tab, 6, restarts=2, initial_poles=1.2 * poles, screen_iterations=4)
+    assert [r["start"] for r in two.fit_info["restarts"]][:2] == ["initial_poles", "log-spaced"]
 def test_stall_monitor_stops_on_a_plateau_at_its_lowest_point():
     from rfa._minimum_state import _Stall
 
