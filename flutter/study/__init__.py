@@ -113,14 +113,14 @@ def compressor_row_cases(phase_numbers=(0, 1), mach=0.0, *, deferred=False, form
     near 108 m/s and takes its branch over (615 Hz at 166 m/s instead of 399 Hz); the pairs
     of the compressible cases' fits therefore keep a damping ratio of at least
     :data:`PAIR_DAMPING` (``pair_damping`` of :func:`rfa.fit_minimum_state`). With it
-    (2026-12-16), phase number 0: 10 states, J = 0.022; phase number 1: 10 states, J = 0.20
-    (the selection's J <= 0.01 is not reached), every branch kept, and at 166 m/s the state
-    space, the fixed point and the time response agree with double scanning to 0.06 % in
-    frequency and 4.5 % in damping (0.8 % at phase number 0; the fixed point's backward 1F does
-    not converge above 152 m/s, flagged); along the speed range the damping is up to 20 % off
-    where a root crosses a cut-on k (1T near 112 m/s, backward 1F near 205 m/s). The run takes
-    84.5 s wall, 83 s CPU at load 1.5-3 (2.9 times the CPU of the main job's Mach 0 run),
-    against the main job's budget of 20 s.
+    (2026-12-16), phase number 0: 10 states, J = 0.027 (IPOPT not converged); phase number 1:
+    10 states, J = 0.20 (the selection's J <= 0.01 is not reached), every branch kept, and at
+    166 m/s the state space, the fixed point and the time response agree with double scanning to
+    0.07 % in frequency and 4.5 % in damping (1.1 % at phase number 0); along the speed range the
+    damping is up to 20 % off where a root crosses a cut-on k (1T near 112 m/s, backward 1F near
+    205 m/s). ``flutter study --mach 0.5`` takes 23.7 s wall, 42.6 s CPU at load 1-1.7, 1.57
+    times the CPU of the Mach 0 job (the fits of the two phase numbers 10 s and 8 s), against the
+    main job's budget of 20 s.
     """
     phase_numbers = [int(n) for n in phase_numbers]
     formulation = formulation or ("ms" if mach == 0 else "ms-complex")
