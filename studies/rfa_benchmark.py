@@ -37,6 +37,7 @@ environment before it loads: threadpoolctl does not see it).
 
 from __future__ import annotations
 
+import inspect
 import os
 
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -258,12 +259,23 @@ def _selection(table, backward, options):
     options = dict(options)
     sel = rfa.select_poles(table, formulation=options.pop("formulation"), backward_table=backward, **options)
     model = sel.model if sel.model is not None else min(sel.points, key=lambda pt: pt.J).model
-    runs = [r for pt in sel.points for r in pt.model.fit_info.get("restarts", [])]
-    totals = dict(iterations=sum(int(r.get("iterations", 0)) for r in runs), runs=len(runs),
-                  splits=sum(str(r.get("start", "")).startswith("split") for r in runs),
-                  ipopt_time=sum(float(r.get("ipopt_time", r.get("time", 0.0))) for r in runs),
-                  sizes=len(sel.points), not_converged=[pt.n_states for pt in sel.points if not pt.converged])
-    return model, totals
+    return model, _totals(_runs(sel))
+
+
+def _runs(sel):
+    """What the totals need of a selection: its IPOPT runs (iterations, start, time) and its sizes."""
+    runs = [dict(iterations=int(r.get("iterations", 0)), start=str(r.get("start", "")),
+                 time=float(r.get("ipopt_time", r.get("time", 0.0))))
+            for pt in sel.points for r in pt.model.fit_info.get("restarts", [])]
+    return dict(runs=runs, sizes=len(sel.points), not_converged=[int(pt.n_states) for pt in sel.points
+                                                                 if not pt.converged])
+
+
+def _totals(record):
+    runs = record["runs"]
+    return dict(iterations=sum(r["iterations"] for r in runs), runs=len(runs),
+                splits=sum(r["start"].startswith("split") for r in runs), ipopt_time=sum(r["time"] for r in runs),
+                sizes=record["sizes"], not_converged=record["not_converged"])
 
 
 def _selection_row(name, label, model, totals, wall, cpu, case, V_pk, extra=""):
@@ -293,11 +305,12 @@ def selection_rows(name, case, V_pk, baseline=None):
                 case["backward"].save(files[1])
             out = [os.path.join(tmp, "model.npz"), os.path.join(tmp, "totals.json")]
             env = {**os.environ, "PYTHONPATH": str(baseline), "OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
-            subprocess.run([sys.executable, "-c", _BASELINE_SELECTION, *files, json.dumps(opts), *out], env=env,
-                           check=True, cwd=tmp)
+            script = inspect.getsource(_runs) + _BASELINE_SELECTION  # this script's _runs on the baseline's selection
+            subprocess.run([sys.executable, "-c", script, *files, json.dumps(opts), *out], env=env, check=True,
+                           cwd=tmp)
             model, _ = rfa.load_model(out[0])
             t = json.load(open(out[1]))
-            rows.append(_selection_row(name, label + " (baseline)", model, t["totals"], t["wall"], t["cpu"], case,
+            rows.append(_selection_row(name, label + " (baseline)", model, _totals(t["record"]), t["wall"], t["cpu"], case,
                                        V_pk, extra=str(baseline)))
             print(_line(rows[-1]), flush=True)
     return rows
@@ -316,13 +329,8 @@ with threadpool_limits(1), warnings.catch_warnings():
     sel = rfa.select_poles(tab, formulation=opts.pop("formulation"), backward_table=back, **opts)
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
 model = sel.model if sel.model is not None else min(sel.points, key=lambda pt: pt.J).model
-runs = [r for pt in sel.points for r in pt.model.fit_info.get("restarts", [])]
-totals = dict(iterations=sum(int(r.get("iterations", 0)) for r in runs), runs=len(runs),
-              splits=sum(str(r.get("start", "")).startswith("split") for r in runs),
-              ipopt_time=sum(float(r.get("ipopt_time", r.get("time", 0.0))) for r in runs),
-              sizes=len(sel.points), not_converged=[pt.n_states for pt in sel.points if not pt.converged])
 model.save(sys.argv[4])
-json.dump({"wall": wall, "cpu": cpu, "totals": totals}, open(sys.argv[5], "w"))
+json.dump({"wall": wall, "cpu": cpu, "record": _runs(sel)}, open(sys.argv[5], "w"))
 """
 
 
