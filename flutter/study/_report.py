@@ -19,7 +19,7 @@ def _stride_note(tm):
     stride = tm.get("identification_stride", 1)
     if stride <= 1:
         return ""
-    return (f" on every {stride}th sample ({tm['steps_per_period'] / stride:.3g} per period of the highest mode: "
+    return (f" on one sample in {stride} ({tm['steps_per_period'] / stride:.3g} per period of the highest mode: "
             f"the same exponentials, without aliasing)")
 
 
