@@ -79,6 +79,14 @@ def free_section():
     return system, rfa.GAFTable(tab0.k, A, reference_length=tab0.reference_length), (plain, tab0)
 
 
+@pytest.fixture(scope="session")
+def free_section_ms4(free_section):
+    """The free section in its own units (two rigid modes) with a 4-pole MS fit, whose slowest lag is slower
+    than the rigid roots, and seven speeds: (system, model, V)."""
+    _, _, (system, table) = free_section
+    return system, rfa.fit_minimum_state(table, 4), np.linspace(0.5, 2.0, 7)
+
+
 @pytest.fixture(autouse=True, scope="session")
 def _flutter_analysis_for_rfa():
     """rfa.fit_for_flutter finds flutter's analysis through the entry point of pyproject.toml once the

@@ -122,16 +122,14 @@ def test_rigid_branches_follow_distinct_exact_roots(free_section):
     assert np.all(np.abs(res.eigenvalues[:, 0]) < 1e-8) and np.all(np.abs(res.eigenvalues[:, 1]) > 0.1)
 
 
-def test_plunge_keeps_its_zero_root(free_section):
+def test_plunge_keeps_its_zero_root(free_section_ms4):
     """Free section (rigid plunge and pitch), 4-pole MS fit with a lag slower than the rigid roots: the plunge's
     Appendix-B iteration started at its zero root stays there at every speed (it ran onto the short period in
     14 iterations, leaving the pitch no admissible root: the zero root's Im p is rounding, of either sign), and
     the pitch follows the short period; both exact roots of the augmented state space (Eq. 56)."""
     import warnings
 
-    _, _, (system, table) = free_section
-    model = rfa.fit_minimum_state(table, 4)
-    V = np.linspace(0.5, 2.0, 7)
+    system, model, V = free_section_ms4  # in the section's own units, its two modes
     with warnings.catch_warnings():
         warnings.simplefilter("error", RuntimeWarning)
         res = flutter.fixed_point(system, model, V)

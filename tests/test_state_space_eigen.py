@@ -113,16 +113,14 @@ def test_ambiguous_tracking_is_flagged_not_hidden(roger_lstsq, monkeypatch):
     assert res.flutter_point() is None  # no flutter point from doubtful branches
 
 
-def test_rigid_branches_start_unambiguously_on_the_zero_root_and_the_short_period(free_section):
+def test_rigid_branches_start_unambiguously_on_the_zero_root_and_the_short_period(free_section_ms4):
     """The density homotopy cannot tell the free section's plunge from its pitch (both roots 0 at zero
     density): the quasi-steady start does, without a tracking warning. The plunge stays on the exact zero
     root, the pitch on the short period: the exact root nearest to the quasi-steady one of the model,
     continued without a jump (p / V nearly constant: the rigid roots of a free body scale with V)."""
     import warnings
 
-    _, _, (system, table) = free_section  # in the section's own units, its two modes
-    model = rfa.fit_minimum_state(table, 4)
-    V = np.linspace(0.5, 2.0, 7)
+    system, model, V = free_section_ms4  # in the section's own units, its two modes
     with warnings.catch_warnings():
         warnings.simplefilter("error", RuntimeWarning)
         res = flutter.state_space_eigen(system, model, V)
