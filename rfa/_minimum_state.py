@@ -26,10 +26,11 @@ structure is used:
   takes 84 instead of 235 iterations, one start with 8 poles 129 instead of 652, for the same
   minimum (J_modal to 1e-6). When the exact Hessian has not converged within 50 iterations
   there is no minimum within its reach (the compressible compressor row at phase number 0 with
-  10 states: its real poles drift outward together along their separation constraints, J
-  still falling by 0.25 % per 50 iterations at the 1000-iteration limit), and Gauss-Newton
-  goes on from its iterate (the exact Hessian run to the limit there ended at J 0.027 instead
-  of 0.022). The Hessian
+  10 states: its real poles drift outward together along their separation constraints), and
+  Gauss-Newton goes on from its iterate (the exact Hessian run to the limit there ended at a
+  higher J), watched again: a second stall ends the run, reported as ``"Stalled"`` (not
+  converged). There, J fell by 0.3 % from that stop (338 iterations, 1.9 s) to the
+  1000-iteration limit (5.7 s). The Hessian
   is damped by :math:`10^{-12}` of its largest diagonal entry (Levenberg-Marquardt): a
   start whose states are hardly used has a nearly singular Hessian, and without the
   damping IPOPT's first step and inertia test there followed the rounding of the data, so
@@ -385,9 +386,10 @@ class _NLSProblem:
             log.info("MS-NLS: Gauss-Newton stalled after %d iterations; exact Hessian: %s in %d more", switched,
                      status, more)
             if status == "Maximum_Iterations_Exceeded" and its < limit:
-                # no minimum within its reach (poles drifting along their constraints): Gauss-Newton goes on
+                # no minimum within its reach (poles drifting along their constraints): Gauss-Newton goes on,
+                # watched again; a second stall ends the run as _STALLED (not converged, reported so)
                 out, status, more = self._ipopt(self._solver(limit - its, warm=True), np.asarray(out["x"]).ravel(),
-                                                {"lam_x0": out["lam_x"], "lam_g0": out["lam_g"]}, watch=False)
+                                                {"lam_x0": out["lam_x"], "lam_g0": out["lam_g"]})
                 its += more
         elif status == _STALLED:  # stalled at the iteration limit itself: nothing left to switch to
             status = "Maximum_Iterations_Exceeded"
@@ -826,7 +828,8 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
         A Gauss-Newton run whose lowest J^2 falls by less than 1 % over 50 iterations is
         continued with the exact Hessian (``fit_info["restarts"][i]["exact_hessian_from"]``:
         the iteration of the switch), and with Gauss-Newton again if that has not converged
-        within 50 iterations.
+        within 50 iterations; a second stall ends the run (status ``"Stalled"``, not
+        converged: no minimum within reach).
     als_iterations : int
         Sweep limit of the ALS method.
     start_sweeps : int
@@ -845,7 +848,7 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
     Returns
     -------
     rfa.MinimumStateModel
-        ``fit_info``: method, status (IPOPT return status of the kept start), converged,
+        ``fit_info``: method, status (IPOPT return status of the kept start, or ``"Stalled"``), converged,
         complex_pairs (of the model: fewer than asked when ``split_pairs`` split some),
         J (Appendix A, as :func:`rfa.fit_error`), J_modal, the minimised J of the
         normalisation used (``J_modal`` or ``J_appendix_a``), restarts (start, J, status,
@@ -1042,8 +1045,11 @@ def fit_minimum_state(table, n_poles, *, method="nls", restarts=5, seed=0, pole_
                 J_history=[r["J"] for r in runs])
     _report_poles(data, layout, theta, bounds, info)
     if not info["converged"]:
-        warnings.warn(f"minimum-state NLS: IPOPT returned {st['status']!r} for the best start (J = {J:.4g}); "
-                      "the fit is not a converged optimum", RuntimeWarning, stacklevel=2)
+        why = (f"stalled (J^2 fell by less than {100 * _STALL_RTOL:g} % over {_STALL_WINDOW} iterations with the "
+               f"Gauss-Newton Hessian, again after {_STALL_WINDOW} with the exact one: no minimum within reach)"
+               if st["status"] == _STALLED else f"IPOPT returned {st['status']!r}")
+        warnings.warn(f"minimum-state NLS: the best start {why} (J = {J:.4g}, {st['iterations']} iterations); the "
+                      "fit is not a converged optimum", RuntimeWarning, stacklevel=2)
     return _build_model(table, data_table, layout, theta, D, E, scales, info, weights)
 
 

@@ -143,6 +143,24 @@ def test_gauss_newton_tail_is_finished_by_the_exact_hessian(nastran_like, monkey
     assert its[0] < its[1]
 
 
+def test_a_second_stall_ends_the_run_as_stalled(monkeypatch):
+    """Gauss-Newton stalls, the exact Hessian does not converge within the window, Gauss-Newton goes on and
+    stalls again: the run ends there, well before max_iter, as "Stalled" (not converged, and the warning
+    says why) instead of drifting to the limit (the compressible compressor row at phase number 0 with 10
+    states: 338 instead of 1000 iterations for J 0.3 % higher). Windows of 2 iterations and a 100 %
+    threshold force the three phases on a small fit."""
+    import rfa._minimum_state as ms
+
+    monkeypatch.setattr(ms, "_STALL_WINDOW", 2)
+    monkeypatch.setattr(ms, "_STALL_RTOL", 1.0)
+    tab, _ = _known(3, -np.geomspace(0.05, 1.5, 6), seed=1, nk=40)
+    with pytest.warns(RuntimeWarning, match="stalled .* again after 2 with the exact one"):
+        model = rfa.fit_minimum_state(tab, 6, restarts=1, max_iter=200)
+    run = model.fit_info["restarts"][-1]
+    assert model.fit_info["status"] == run["status"] == "Stalled" and model.fit_info["converged"] is False
+    assert run["exact_hessian_from"] <= 3 and run["iterations"] < 20  # three short phases, not 200 iterations
+
+
 def test_continuation_start_and_fit_info_round_trip(tmp_path):
     poles = -np.geomspace(0.1, 1.0, 3)
     tab, _ = _known(2, poles, seed=5, nk=20)
