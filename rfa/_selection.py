@@ -75,14 +75,16 @@ class PoleSelection:
     Attributes
     ----------
     formulation : str
-    tol : float
+    tol : float or None
+        The target J; None: a state budget (the lowest J of the sizes fitted).
     points : list of SelectionPoint
         Every size fitted, by increasing number of states.
     front : list of SelectionPoint
         The Pareto front: the points with a lower J than every smaller model.
     model : rfa.RationalModel or None
-        The smallest model with J <= tol (``criterion`` "J"), or meeting the flutter
-        tolerances (``criterion`` "flutter"); None if no size did (a warning is then issued).
+        The smallest model with J <= tol (``criterion`` "J"; with ``tol`` None the model of
+        lowest J), or meeting the flutter tolerances (``criterion`` "flutter"); None if no
+        size did (a warning is then issued).
     criterion : str
         "J", or "flutter" when ``system`` and ``speeds`` were given.
     """
@@ -100,7 +102,7 @@ class PoleSelection:
 
     def __repr__(self):
         chosen = None if self.model is None else self.model.n_states
-        return (f"PoleSelection(formulation={self.formulation!r}, tol={self.tol:g}, sizes={len(self.points)}, "
+        return (f"PoleSelection(formulation={self.formulation!r}, tol={self.tol!r}, sizes={len(self.points)}, "
                 f"front_states={[p.n_states for p in self.front]}, chosen_states={chosen})")
 
 
@@ -118,7 +120,7 @@ def select_poles(table, formulation="ms", *, max_states=8, tol=1e-3, restarts=3,
                  flutter_tol=0.005, damping_tol=0.1, analysis=None, **fit_options):
     r"""Sweep the number of poles and return the error-versus-states front and the smallest adequate model.
 
-    Adequate means J <= ``tol`` or, given ``system`` and ``speeds``, a flutter behaviour that
+    Adequate means J <= ``tol`` (``tol`` None: the lowest J within ``max_states``) or, given ``system`` and ``speeds``, a flutter behaviour that
     matches the table's: the criterion of :func:`rfa.fit_for_flutter` (state-space flutter
     speed and frequency within ``flutter_tol`` of p-k on the table, damping of the lightly
     damped roots within ``damping_tol``, no unstable root the table does not have), each size
@@ -138,8 +140,13 @@ def select_poles(table, formulation="ms", *, max_states=8, tol=1e-3, restarts=3,
     max_states : int
         Largest number of auxiliary states tried (Roger: lags up to max_states // m); a
         size whose fit has more states ends the sweep.
-    tol : float
-        Target J (Appendix A, with ``weights``).
+    tol : float or None
+        Target J (Appendix A, with ``weights``). None: no target but a state budget, for
+        tables on which no useful J is reachable with ``max_states`` (the compressible
+        compressor row, whose acoustic cut-on cusps leave J = 0.05-0.4 at 8 states): every
+        size up to ``max_states`` is fitted and the model is the one of lowest J (no
+        warning about a target; ``stop_at_tol`` does not apply). Not with the flutter
+        criterion.
     restarts, seed : int
         Starts per size for the minimum-state fits and their seed.
     weights : array_like, optional
@@ -191,12 +198,16 @@ def select_poles(table, formulation="ms", *, max_states=8, tol=1e-3, restarts=3,
     formulation = form.name
     max_states = integer("max_states", max_states, 1)
     restarts = integer("restarts", restarts, 1)
-    if not (np.isfinite(tol) and tol > 0):
-        raise ValueError(f"tol must be a positive number (target J), got {tol!r}")
+    if tol is not None and not (isinstance(tol, (int, float, np.floating, np.integer)) and not isinstance(tol, bool)
+                                and np.isfinite(tol) and tol > 0):
+        raise ValueError(f"tol must be a positive number (target J) or None (a state budget), got {tol!r}")
     form.check_options(fit_options)
     if (system is None) != (speeds is None):
         raise ValueError("system and speeds go together: give both for the flutter criterion, or neither")
     if system is not None:
+        if tol is None:
+            raise ValueError("tol=None (a state budget) is a J criterion: with system and speeds the flutter "
+                             "tolerances decide (flutter_tol, damping_tol)")
         if backward_table is not None:
             raise ValueError("the flutter criterion handles real systems: backward_table is not supported with system")
         return _select_for_flutter(table, form, system, speeds, max_states=max_states, tol=tol, restarts=restarts,
@@ -241,7 +252,7 @@ def select_poles(table, formulation="ms", *, max_states=8, tol=1e-3, restarts=3,
         points.append(point)
         log.info("select_poles %s: %d poles, %d states, J = %.4e (%.2f s)", formulation, n, model.n_states,
                  err.J, elapsed)
-        if chosen is None and err.J <= tol:
+        if chosen is None and tol is not None and err.J <= tol:
             chosen = model
             if stop_at_tol:
                 break
@@ -249,10 +260,12 @@ def select_poles(table, formulation="ms", *, max_states=8, tol=1e-3, restarts=3,
     if not_converged:
         warnings.warn(f"select_poles: the fits with {not_converged} poles/lags did not converge (see points)",
                       RuntimeWarning, stacklevel=2)
-    if chosen is None:
+    if tol is None:  # a state budget: the lowest J (the earlier size on a tie)
+        chosen = min(points, key=lambda p: p.J).model
+    elif chosen is None:
         warnings.warn(f"select_poles: no {formulation} model with at most {max_states} states reaches J <= {tol:g} "
                       f"(best J = {min(p.J for p in points):.4g})", RuntimeWarning, stacklevel=2)
-    return PoleSelection(formulation, float(tol), points, _pareto(points), chosen)
+    return PoleSelection(formulation, None if tol is None else float(tol), points, _pareto(points), chosen)
 
 
 def _select_for_flutter(table, form, system, speeds, *, max_states, tol, restarts, seed, weights, match_steady,

@@ -38,6 +38,21 @@ def test_front_is_monotone_and_no_tol_warns(section_table):
         assert p.J == pytest.approx(rfa.fit_error(p.model, section_table).J, rel=1e-12)
 
 
+def test_no_target_is_a_state_budget(section_table):
+    """tol=None: every size up to max_states is fitted, the lowest J is the model, and nothing is warned
+    (the section's J falls from 0.08 to 5e-4 over 1-4 poles and meets no target of 1e-9)."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        sel = rfa.select_poles(section_table, "ms", max_states=4, tol=None, restarts=1)
+    assert [p.n_states for p in sel.points] == [1, 2, 3, 4] and sel.tol is None
+    best = min(sel.points, key=lambda p: p.J)
+    assert sel.model is best.model and "tol=None" in repr(sel)
+    with pytest.raises(ValueError, match="a state budget"):
+        rfa.select_poles(section_table, "ms", tol="none")
+    with pytest.raises(ValueError, match="tol=None .* flutter tolerances decide"):
+        rfa.select_poles(section_table, "ms", tol=None, system=typical_section().system, speeds=[1.0, 2.0])
+
+
 def test_optimised_roger_lags_equal_ms_poles_for_rank_one_lags(section_table):
     # the Theodorsen lag terms of the typical section have rank-one matrices, so Roger with
     # optimal lags and the minimum-state form with as many poles are the same function
