@@ -187,11 +187,12 @@ def cmd_fit(args):
     args.poles = 4 if args.poles is None else args.poles
     args.restarts = 5 if args.restarts is None else args.restarts
     failure = None
+    extra = _fit_options(args)
     if args.auto:
         tol = 1e-2 if args.tol is None else args.tol
         max_states = form.states(args.poles, table.n_modes)[1]  # --poles is the largest size (Roger: m states per lag)
         sel = rfa.select_poles(table, formulation=form.name, max_states=max_states, tol=tol,
-                               restarts=args.restarts, seed=args.seed, backward_table=back)
+                               restarts=args.restarts, seed=args.seed, backward_table=back, **extra)
         model = sel.model
         if model is None:  # keep the best model found, write it, and fail loudly
             model = min(sel.points, key=lambda pt: pt.J).model
@@ -199,7 +200,8 @@ def cmd_fit(args):
                        f"the best one found ({model.n_states} states) was written to {out}")
     else:
         options = form.sweep_options(restarts=args.restarts, seed=args.seed, backward_table=back)
-        model = form.fit(table, args.poles, **options)
+        form.check_options(extra)
+        model = form.fit(table, args.poles, **options, **extra)
     err = rfa.fit_error(model, table, backward_table=back)
     model.save(out, table=table)
     poles = [p if isinstance(p, float) else [p.real, p.imag] for p in model.poles.tolist()]  # pairs: [Re, Im]
@@ -214,6 +216,11 @@ def cmd_fit(args):
         _say(args, f"model written to {out}")
     if failure:
         raise SolverFailure(failure)
+
+
+def _fit_options(args):
+    """Options of the formulation's fit given on the command line (only those given)."""
+    return {} if args.pair_damping is None else {"pair_damping": args.pair_damping}
 
 
 def _fit_for_flutter(args, table, back, form, out):
@@ -237,7 +244,7 @@ def _fit_for_flutter(args, table, back, form, out):
     max_states = None if args.poles is None else form.states(args.poles, table.n_modes)[1]
     fit = rfa.fit_for_flutter(table, system, args.speeds, formulation=form.name, max_states=max_states,
                               restarts=1 if args.restarts is None else args.restarts, seed=args.seed,
-                              analysis=FitAnalysis())
+                              analysis=FitAnalysis(), **_fit_options(args))
     model, kept = fit.model, fit.kept
     model.save(out, table=table)
     err = rfa.fit_error(model, table)
@@ -491,9 +498,10 @@ def cmd_study(args):
         raise InputError(f"--mach must be a subsonic Mach number, 0 <= M < 1, got {args.mach:g}")
     # deferred: each worker computes the tables of its own cases (in parallel)
     if args.case is None:
-        cases = study.default_cases(deferred=True, mach=args.mach or 0.0)
+        cases = study.default_cases(deferred=True, mach=study.COMPRESSOR_MACH if args.mach is None else args.mach)
     elif args.case == "compressor":
-        cases = study.compressor_row_cases(mach=args.mach or 0.0, deferred=True)
+        cases = study.compressor_row_cases(mach=study.COMPRESSOR_MACH if args.mach is None else args.mach,
+                                           deferred=True)
     else:
         cases = study.CASES[args.case](deferred=True)
     results = study.run_study(cases, args.out, progress=not args.quiet, jobs=args.jobs, started=_process_start())
@@ -597,9 +605,9 @@ def build_parser():
     p.add_argument("--jobs", type=_positive_int, default=None,
                    help="cases solved in parallel processes (default: min(2, CPUs, cases))")
     p.add_argument("--mach", type=float, default=None,
-                   help="Mach number of the compressor row's cascade strips (default: 0, the incompressible "
-                        "lattice; the report says why); 0.5 is the paper's inlet: compressible, with acoustic duct "
-                        "modes, fitted with complex pole pairs and several times slower")
+                   help="Mach number of the compressor row's cascade strips (default: 0.5, the paper's inlet: "
+                        "compressible, with acoustic duct modes, fitted with complex pole pairs); 0 runs the "
+                        "incompressible lattice, fitted with real poles")
 
     p = add("case", "write a built-in case's GAF table and system file", cmd_case)
     p.add_argument("case", help="section (the typical section, nondimensional)")
@@ -632,6 +640,9 @@ def build_parser():
     p.add_argument("--json", action="store_true", help="print the error report as JSON")
     p.add_argument("--backward-table",
                    help="complex modes: the table of phase number N - n (both travelling directions)")
+    p.add_argument("--pair-damping", type=float, default=None,
+                   help="ms-complex: smallest damping ratio of the complex pole pairs (rfa.fit_minimum_state's "
+                        "pair_damping; default: 0)")
 
     p = add("sweep", "flutter diagram over speeds from a table (p-k) or a model (fixed point, state space)", cmd_sweep)
     p.add_argument("source", help="GAF table or model file")

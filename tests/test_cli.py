@@ -96,6 +96,9 @@ def test_fit_for_flutter(case_files, capsys):
         (["study", "section", "--out", "section_table.csv"], "exists and is not a folder"),
         (["study", "section", "--mach", "0.5"], "--mach is the Mach number of the compressor row's cascade strips"),
         (["study", "compressor", "--mach", "1.2"], "--mach must be a subsonic Mach number"),
+        (["fit", "section_table.csv", "--method", "roger", "--pair-damping", "0.1"], "apply to other formulations"),
+        (["fit", "section_table.csv", "--method", "ms-complex", "--pair-damping", "2"],
+         "pair_damping must be a damping ratio"),
     ],
 )
 def test_bad_input_is_one_line(case_files, args, message):
@@ -120,6 +123,20 @@ def test_fit_both_travelling_directions(tmp_path, capsys):
     assert json.loads(capsys.readouterr().out)["J"] < 1e-8  # J over both directions
     model, _ = rfa.load_model(tmp_path / "m.npz")
     assert model.fit_info["two_sided"] and model.is_complex
+
+
+def test_fit_pair_damping_reaches_the_pairs(tmp_path, capsys):
+    """--pair-damping is ms-complex's pair_damping: a resonance of damping ratio 0.11 is fitted by a pair
+    held at 0.2 (the main job's report reruns its compressible fits with it)."""
+    k = np.r_[0.0, np.linspace(0.05, 2.0, 24)]
+    s = 1j * k
+    A = (1.0 + 0.3 * s + s * 0.2 / ((s + 0.08) ** 2 + 0.49))[:, None, None]
+    rfa.GAFTable(k, A, 1.0).save(tmp_path / "t.csv")
+    assert main(["fit", str(tmp_path / "t.csv"), "--method", "ms-complex", "--poles", "2", "--pair-damping", "0.2",
+                 "--restarts", "1", "--out", str(tmp_path / "m.npz"), "--json"]) == 0
+    model, _ = rfa.load_model(tmp_path / "m.npz")
+    r = np.asarray(model.poles, dtype=complex)
+    assert model.has_complex_poles and -r[0].real / abs(r[0]) == pytest.approx(0.2, rel=1e-6)
 
 
 # ---------------------------------------------------------------------- help, option errors

@@ -65,9 +65,11 @@ class StudyCase:
         Formulation of the pole selection (a name of :func:`rfa.formulations`): "ms"
         (minimum state, real poles) or "ms-complex" (minimum state with complex-conjugate
         pole pairs).
-    tol : float
+    tol : float or None
         Target fit error J of the pole selection (``fit="select"``; the flutter-aware fit has
         its own tolerances, on the flutter point and the damping: :func:`rfa.fit_for_flutter`).
+        None: a state budget, the lowest J with at most ``max_states`` states (``tol`` of
+        :func:`rfa.select_poles`), for tables on which no useful J target is within reach.
     fit : {"select", "flutter"}
         How the model is made: "select", the pole selection by J (:func:`rfa.select_poles`,
         ``tol``); "flutter", the flutter-aware fit (:func:`rfa.fit_for_flutter` at
@@ -112,7 +114,7 @@ class StudyCase:
     exact_roots: Callable | None = None
     max_states: int = 8
     formulation: str = "ms"
-    tol: float = 1e-2
+    tol: float | None = 1e-2
     fit: str = "select"
     units: Units | None = None
     velocity_unit: str | None = None
@@ -371,8 +373,8 @@ def _run_case(case, out_dir, step):
         "poles": _pole_list(model.poles), "J": float(err.J), "J_modal": float(err.J_modal),
         "max_relative_error": float(err.max_relative_error), "worst": [int(x) for x in err.worst],
         "worst_k": float(err.worst_k), "tol": case.tol, "time_s": fit_time, "model_file": f"{name}_model.npz",
-        "restarts": case.restarts})
-    result["fit"].setdefault("tol_met", bool(err.J <= case.tol))
+        "restarts": case.restarts, "options": dict(case.fit_options)})
+    result["fit"].setdefault("tol_met", None if case.tol is None else bool(err.J <= case.tol))
     front = result["fit"]["front"]
     model_label = (f"MS {model.n_states} poles" if form.name == "ms" else
                    f"{form.name.upper()} {model.n_states} states")
@@ -473,7 +475,8 @@ def _run_case(case, out_dir, step):
 
 
 def _selected_fit(case, form):
-    """The smallest model with J <= ``case.tol`` (:func:`rfa.select_poles`): (model, fit record)."""
+    """The smallest model with J <= ``case.tol``, or the lowest J with ``tol`` None (:func:`rfa.select_poles`):
+    (model, fit record)."""
     table, back = case.table, case.backward_table
     selection = rfa.select_poles(table, formulation=form.name, max_states=case.max_states, tol=case.tol,
                                  restarts=case.restarts, backward_table=back, **case.fit_options)
@@ -488,7 +491,10 @@ def _selected_fit(case, form):
         for run in pt.model.fit_info.get("restarts", ()):
             if run.get("start") not in starts:
                 starts.append(run.get("start"))
-    return model, {"criterion": "J", "front": front, "starts": [str(x) for x in starts]}
+    # sizes as select_poles counts them (poles; lags for Roger), for the command line that reruns the fit
+    size = next(pt.n_poles for pt in selection.points if pt.model is model)
+    return model, {"criterion": "J", "front": front, "starts": [str(x) for x in starts], "size": size,
+                   "largest_size": selection.points[-1].n_poles}
 
 
 def _flutter_fit(case, form):

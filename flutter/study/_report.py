@@ -50,13 +50,22 @@ _START_NAMES = {"continuation": "the previous size's fit plus one pole (continua
 
 
 def _starts(fit):
-    """'started from A and from B, the best kept' from the start names of the fits (fit_info restarts)."""
-    names = [_START_NAMES.get(x, x) for x in fit.get("starts", [])]
+    """'started from A and from B, the best kept' from the start names of the fits (fit_info restarts);
+    the refits of split pole pairs ("split 2 pair(s)") in one clause after them."""
+    starts = fit.get("starts", [])
+    split = sorted(int(x.split()[1]) for x in starts if x.startswith("split "))
+    names = [_START_NAMES.get(x, x) for x in starts if not x.startswith("split ")]
     if not names:
-        return "started as rfa.fit_minimum_state does"
-    if len(names) == 1:
-        return f"started from {names[0]}"
-    return f"started from {', from '.join(names[:-1])} and from {names[-1]}, the best kept"
+        text = "started as rfa.fit_minimum_state does"
+    elif len(names) == 1:
+        text = f"started from {names[0]}"
+    else:
+        text = f"started from {', from '.join(names[:-1])} and from {names[-1]}, the best kept"
+    if split:
+        count = f"{split[0]}" if split[0] == split[-1] else f"{split[0]} to {split[-1]}"
+        text += (f", its overdamped pole pairs then refitted as two real poles each where that lowered J "
+                 f"({count} pair{'s' if split[-1] > 1 else ''})")
+    return text
 
 
 def _rerun(res):
@@ -70,8 +79,14 @@ def _rerun(res):
         refit = (f"flutter fit {tab['file']} --system {tab['system_file']} --speeds {speeds} "
                  f"--poles {fit['max_states']} --restarts {fit.get('restarts', 1)} --out my_model.npz")
     else:
-        refit = (f"flutter fit {tab['file']} --auto --poles {fit['front'][-1][0]} --tol {fit['tol']:g} "
-                 f"--restarts {fit.get('restarts', 1)}{back} --out my_model.npz")
+        method = "" if fit.get("method", "ms") == "ms" else f" --method {fit['method']}"
+        options = "".join(f" --{key.replace('_', '-')} {value:g}" for key, value in fit.get("options", {}).items())
+        # a state budget (no target J) is the fit of the chosen size: the selection fits each size on its own,
+        # size n with the seed n (rfa.select_poles: seed + n; the starts' D are drawn from it)
+        size = (f"--poles {fit['size']} --seed {fit['size']}" if fit["tol"] is None else
+                f"--auto --poles {fit['largest_size']} --tol {fit['tol']:g}")
+        refit = (f"flutter fit {tab['file']}{method} {size}{options} --restarts {fit.get('restarts', 1)}{back} "
+                 "--out my_model.npz")
     return [
         refit,
         f"flutter sweep {fit['model_file']} --system {tab['system_file']} --speeds {speeds}{units} --out ms.png",
@@ -81,10 +96,12 @@ def _rerun(res):
 
 def _selection_lines(fit):
     """The pole selection by J: how it chose, the model, the error against states."""
+    sizes, rule = ((f"sizes 1 to {fit['front'][-1][0]} states", "keeps the lowest J of Appendix A (a state budget: "
+                    "no J target)") if fit["tol"] is None else
+                   (f"sizes 1, 2, ... states until J <= {fit['tol']:g}", "stops on J of Appendix A"))
     lines = [
-        f"Automatic pole selection ({fit.get('formulation', 'minimum state')}, sizes 1, 2, ... states until "
-        f"J <= {fit['tol']:g}; each fit {_starts(fit)}; the NLS minimises J_modal, the selection stops on J of "
-        "Appendix A, both defined above) chose "
+        f"Automatic pole selection ({fit.get('formulation', 'minimum state')}, {sizes}; each fit {_starts(fit)}; "
+        f"the NLS minimises J_modal, the selection {rule}, both defined above) chose "
         f"**{fit['n_poles']} {'poles' if fit.get('method', 'ms') == 'ms' else 'states'}**: J = {_fmt(fit['J'])}"
         + (f" (J_modal = {_fmt(fit['J_modal'])})" if fit.get("J_modal") is not None else "")
         + f", largest relative error {_fmt(100 * fit['max_relative_error'], 3)} %, "
@@ -92,7 +109,7 @@ def _selection_lines(fit):
         f"{', '.join(_pole(r) for r in fit['poles'])}. Model file: `{fit['model_file']}`."
         + (" Complex modes: the model is fitted on both travelling directions (the tables of phase numbers "
            "n and N - n, i.e. A(ik) and A(-ik)), and J counts both." if fit.get("two_sided") else "")
-        + ("" if fit["tol_met"] else f" **The target J was not reached within {fit['front'][-1][0]} states: "
+        + ("" if fit["tol_met"] in (True, None) else f" **The target J was not reached within {fit['front'][-1][0]} states: "
            "the best model is used.**"),
         "",
         "| states | J (Appendix A) | J_modal | largest relative error |",
