@@ -1,8 +1,9 @@
 """Cost of the frequency-domain flutter solvers against the number of modes: p-k, fixed point, state space.
 
 Prints a table (m = 10, 20, 40, 80 modes, 200 speeds; the typical section for reference; the
-compressible compressor row of ``flutter study compressor --mach 0.5`` at phase number 1, its
-10-state model fitted as the study does, its 62 speeds: the case where the fixed point's plain
+compressible compressor row of ``flutter study compressor`` (Mach 0.5) at phase number 1, its
+model fitted as the study does (8 states; 10 when the README's row was measured), its 62 speeds:
+the case where the fixed point's plain
 Appendix-B iteration did not converge) and writes it as CSV into ``--out``: the smallest wall time and the smallest CPU time of the
 process over the repeats (on a loaded shared machine the wall time is stretched, the CPU
 time much less), and the machine's load average. Every solver runs on one BLAS thread (as

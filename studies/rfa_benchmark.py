@@ -11,13 +11,13 @@ Tables:
   10, no k = 0), and ``DLM x 1e-3``, the same table times 1e-3 (other units) with the density
   times 1e3: the fit and the flutter point must not change (the note gives the largest
   relative difference of the poles from the ``DLM`` fit);
-* ``compressor n0``, ``compressor n1``: the main job's compressor row
-  (``flutter.study.compressor_row_cases()``: 3 blade modes, 16 k, phase numbers 0 and 1; the
-  complex phase number 1 fitted two-sided with its backward table);
-* ``compressor M0.5 n0``, ``compressor M0.5 n1``: the same row at the paper's inlet Mach number
-  0.5 (``compressor_row_cases(mach=0.5)``, compressible cascade strips, acoustic cut-on cusps):
-  their rows are the pole selection of ``flutter study compressor --mach 0.5``
-  (:func:`rfa.select_poles` with the case's formulation ``ms-complex``, up to 10 states, J <= 0.01,
+* ``compressor n0``, ``compressor n1``: the compressor row with incompressible strips
+  (``flutter.study.compressor_row_cases(mach=0)``: 3 blade modes, 16 k, phase numbers 0 and 1;
+  the complex phase number 1 fitted two-sided with its backward table);
+* ``compressor M0.5 n0``, ``compressor M0.5 n1``: the main job's row, at the paper's inlet Mach
+  number 0.5 (``compressor_row_cases()``, compressible cascade strips, acoustic cut-on cusps):
+  their rows are the pole selection of ``flutter study compressor``
+  (:func:`rfa.select_poles` with the case's formulation ``ms-complex``, a state budget of 8,
   one start per size, ``pair_damping`` 0.05), all sizes together: the chosen model's states and
   J, the IPOPT iterations and runs (starts and split refits) summed over the sizes.
 
@@ -83,7 +83,7 @@ def tables():
                              system=flutter.AeroelasticSystem(s.K, s.M, s.C, reference_length=s.reference_length,
                                                               density=1e3 * s.density),
                              speeds=np.linspace(120.0, 220.0, 41))
-    for case in compressor_row_cases():
+    for case in compressor_row_cases(mach=0.0):
         n = case.meta["phase_number"]
         out[f"compressor n{n}"] = dict(table=case.table, system=case.system, speeds=case.velocities,
                                        backward=case.backward_table)

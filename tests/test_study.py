@@ -148,16 +148,31 @@ def test_a_failing_case_is_reported_and_the_others_kept(tmp_path):
     assert json.loads((tmp_path / "results.json").read_text())[0]["name"] == "bad"
 
 
-def test_compressor_row_phase_one_time_and_frequency_domains_agree(tmp_path):
+@pytest.mark.parametrize("mach", [0.5, 0.0])
+def test_compressor_row_phase_one_time_and_frequency_domains_agree(tmp_path, mach):
     """Issue acceptance: time-domain and frequency-domain frequencies within 1 %, damping within 10 %.
 
     Phase number 1 has complex modes: both travelling directions are fitted (tables of n
-    and N - n) and compared; double scanning only on lightly damped modes (|a| < 0.03).
+    and N - n) and compared; double scanning only on lightly damped modes (|a| < 0.03). At
+    the main job's Mach 0.5 (acoustic cut-on cusps, complex pole pairs) the selection is a
+    state budget: the lowest J of 1-8 states, no target and no warning about one; at Mach 0
+    (real poles) J <= 0.01 is met.
     """
     from flutter.study import compressor_row_cases
 
-    res = run_study(compressor_row_cases([1]), tmp_path, progress=False)[0]
-    assert res["fit"]["two_sided"] and res["fit"]["J"] <= 1e-2
+    res = run_study(compressor_row_cases([1], mach), tmp_path, progress=False)[0]
+    fit = res["fit"]
+    assert fit["two_sided"]
+    if mach:
+        assert fit["method"] == "ms-complex" and fit["tol"] is None and fit["tol_met"] is None
+        assert [row[0] for row in fit["front"]] == list(range(1, 9))
+        assert fit["J"] == min(row[1] for row in fit["front"]) and not res["warnings"]
+        text = (tmp_path / "report.md").read_text()
+        assert "the selection keeps the lowest J of Appendix A (a state budget: no J target)" in text
+        assert (f"flutter fit compressor_n1_table.csv --method ms-complex --poles {fit['size']} --seed {fit['size']} "
+                "--pair-damping 0.05 --restarts 1 --backward-table compressor_n1_backward_table.csv") in text
+    else:
+        assert fit["method"] == "ms" and fit["J"] <= 1e-2 and fit["tol_met"]
     assert res["table"]["labels"] == ["1F", "2F", "1T"]  # blade mode names, not sector mode numbers
     for key in ("file", "system_file", "backward_file"):
         assert (tmp_path / res["table"][key]).exists(), key
@@ -322,13 +337,16 @@ def test_deferred_compressor_cases_build_the_direct_ones():
     built = deferred.resolve()
     assert (deferred.name, deferred.title) == (built.name, built.title) == (direct.name, direct.title)
     np.testing.assert_array_equal(built.table.A, direct.table.A)
-    assert (built.formulation, built.max_states, built.tol) == ("ms", 8, 1e-2)
-    # the main job's compressor is incompressible, and its description says why
-    assert "incompressible; at the paper's inlet Mach number 0.5" in built.description
-    assert "--mach 0.5" in built.description
-    # the compressible variant: complex pole pairs, larger models (not built here: its tables take seconds)
-    [comp] = compressor_row_cases([1], mach=0.5, deferred=True)
-    assert comp.build.args == (1, 0.5, "ms-complex", 10) and comp.cost > deferred.cost
+    # the main job's compressor is compressible (the paper's inlet), fitted with pole pairs on a state budget,
+    # and its description says why
+    assert (built.formulation, built.max_states, built.tol) == ("ms-complex", 8, None)
+    assert built.fit_options == {"pair_damping": 0.05}
+    assert "compressible, Mach number 0.5 (the paper's inlet)" in built.description
+    assert "the pole selection keeps the lowest J with at most 8 states" in built.description
+    # the incompressible variant: real poles and a target J
+    [lattice] = compressor_row_cases([1], mach=0.0, deferred=True)
+    assert lattice.build.args == (1, 0.0, "ms", 8, 1e-2) and lattice.cost > deferred.cost
+    assert "incompressible vortex lattice" in lattice.resolve().description
 
 
 def test_a_flutter_aware_fit_case(tmp_path):

@@ -24,7 +24,7 @@ from ._runner import run_study
 from ._tasks import formulation_task, phase_sweep_task, selection_task
 
 __all__ = ["StudyCase", "DeferredCase", "FigureJob", "run_case", "compute_case", "run_study", "typical_section_case", "compressor_row_cases", "dlm_wing_case",
-           "default_cases",
+           "default_cases", "COMPRESSOR_MACH",
            "CASES", "BLADE_MODES", "BLADE_MODE_NAMES", "selection_task", "formulation_task", "phase_sweep_task"]
 
 
@@ -66,8 +66,12 @@ BLADE_MODE_NAMES = ("1F", "2F", "1T")
 BLADE_MODES = (0, 2, 3)
 
 
-def compressor_row_cases(phase_numbers=(0, 1), mach=0.0, *, deferred=False, formulation=None, max_states=None,
-                         store=None):
+#: Inlet Mach number of the main job's compressor row: the paper's Case 2 (0 runs the incompressible lattice).
+COMPRESSOR_MACH = 0.5
+
+
+def compressor_row_cases(phase_numbers=(0, 1), mach=COMPRESSOR_MACH, *, deferred=False, formulation=None,
+                         max_states=None, tol=None, store=None):
     """The built-in 22-blade compressor row, one case per phase number (like the paper's Case 2).
 
     The blade's first two bending modes and first torsion mode per phase number
@@ -79,9 +83,9 @@ def compressor_row_cases(phase_numbers=(0, 1), mach=0.0, *, deferred=False, form
     ----------
     phase_numbers : sequence of int
     mach : float
-        Mach number of the strip cascades (:func:`flutter.cases.compressor_row`): 0 (the
-        main job's, the incompressible lattice) or the paper's 0.5 (``flutter study
-        compressor --mach 0.5``). See Notes for why the main job keeps 0.
+        Mach number of the strip cascades (:func:`flutter.cases.compressor_row`): the
+        paper's 0.5 (:data:`COMPRESSOR_MACH`, the main job's) or 0, the incompressible
+        lattice (``flutter study --mach 0``).
     deferred : bool
         Return :class:`DeferredCase` objects, built (their tables computed) by the worker
         that runs them.
@@ -89,7 +93,10 @@ def compressor_row_cases(phase_numbers=(0, 1), mach=0.0, *, deferred=False, form
         Of the pole selection; default "ms" (real poles) at Mach 0 and "ms-complex"
         (complex-conjugate pole pairs, which the acoustic resonances call for) above.
     max_states : int, optional
-        Largest model of the pole selection; default 8 at Mach 0, 10 above.
+        Largest model of the pole selection; default 8 (the paper's Case 2: 6 and 8 poles).
+    tol : float, optional
+        Target J of the pole selection; default 0.01 at Mach 0 and none above (a state
+        budget: the lowest J with at most ``max_states`` states, see Notes).
     store : flutter.aero.CoefficientStore, optional
         Of the strips' cascade coefficients; default the shipped one (:mod:`flutter.study._tables`:
         the strips of these cases at Mach 0 and 0.5, the others are solved).
@@ -100,35 +107,39 @@ def compressor_row_cases(phase_numbers=(0, 1), mach=0.0, *, deferred=False, form
 
     Notes
     -----
-    Why the main job keeps Mach 0 (the incompressible lattice), measured with
-    ``flutter study compressor --mach 0.5`` (the paper's inlet Mach number, complex pole
-    pairs, up to 10 states, the cases' default tables of 16 k up to 4.55): the strips' duct
-    modes cut on inside the k band of the blade's roots (k = 0.30-3.03 over 100-250 m/s).
-    At phase number 0 only the modes +-1 do, from k = 2.95 (the tip strip) to 4.38, above
-    every root but the 1T's below 103 m/s. At phase number 1 the forward mode 0 cuts on at
-    k = 0.13-0.44 and the backward one (phase number N - 1) at k = 0.35-0.87, right across
-    the 1F roots (k = 0.45 at the nominal 166 m/s), and again from k = 2.8: ten strips put
-    twenty square-root cusps there. A rational fit draws a nearly undamped pair onto such a
-    cusp (k = 2.78, damping ratio 0.028 with 10 states), whose state-space root meets the 1T
-    near 108 m/s and takes its branch over (615 Hz at 166 m/s instead of 399 Hz); the pairs
-    of the compressible cases' fits therefore keep a damping ratio of at least
-    :data:`PAIR_DAMPING` (``pair_damping`` of :func:`rfa.fit_minimum_state`). With it
-    (2026-12-16), phase number 0: 10 states, J = 0.027 (IPOPT not converged); phase number 1:
-    10 states, J = 0.20 (the selection's J <= 0.01 is not reached), every branch kept, and at
-    166 m/s the state space, the fixed point and the time response agree with double scanning to
-    0.07 % in frequency and 4.5 % in damping (1.1 % at phase number 0); along the speed range the
-    damping is up to 20 % off where a root crosses a cut-on k (1T near 112 m/s, backward 1F near
-    205 m/s). ``flutter study --mach 0.5`` takes 23.7 s wall, 42.6 s CPU at load 1-1.7, 1.57
-    times the CPU of the Mach 0 job (the fits of the two phase numbers 10 s and 8 s), against the
-    main job's budget of 20 s.
+    The main job runs the paper's inlet Mach number 0.5, measured (2026-12-16) on the cases'
+    default tables of 16 k up to 4.55: the strips' duct modes cut on inside the k band of
+    the blade's roots (k = 0.30-3.03 over 100-250 m/s). At phase number 0 only the modes +-1
+    do, from k = 2.95 (the tip strip) to 4.38, above every root but the 1T's below 103 m/s.
+    At phase number 1 the forward mode 0 cuts on at k = 0.13-0.44 and the backward one (phase
+    number N - 1) at k = 0.35-0.87, right across the 1F roots (k = 0.45 at the nominal
+    166 m/s), and again from k = 2.8: ten strips put twenty square-root cusps there. A rational
+    fit draws a nearly undamped pair onto such a cusp (k = 2.78, damping ratio 0.028 with 10
+    states), whose state-space root meets the 1T near 108 m/s and takes its branch over
+    (615 Hz at 166 m/s instead of 399 Hz); the pairs of the compressible cases' fits therefore
+    keep a damping ratio of at least :data:`PAIR_DAMPING` (``pair_damping`` of
+    :func:`rfa.fit_minimum_state`).
+
+    No J target is within reach of the cusps: J = 0.046 (phase number 0) and 0.37 (phase
+    number 1) with 8 states, 0.027 and 0.20 with 10. The selection is therefore a state
+    budget (``tol`` None: the lowest J with at most 8 states), the paper's sizes for its Case 2
+    (6 poles at phase number 0, 8 at 1). With 8 states the state space, the fixed point and the
+    time response agree with double scanning at 166 m/s to 0.1 % in frequency and 2.9 % in
+    damping at phase number 0, 6.9 % at phase number 1 (the forward 1T; 10 states: 1.1 % and
+    4.5 %, for twice the fitting time); along the speed range the damping is up to 22 % off
+    where a root crosses a cut-on k (1T near 112 m/s, backward 1F near 205 m/s). ``flutter
+    study`` takes 16.3 s wall, 28.0 s CPU (median of 4 at load 0.5-1.5), 1.06 times the CPU of
+    ``flutter study --mach 0`` (the incompressible lattice: real poles, J <= 0.01 with 4 and
+    8 poles) in the same runs.
     """
     phase_numbers = [int(n) for n in phase_numbers]
     formulation = formulation or ("ms" if mach == 0 else "ms-complex")
-    max_states = max_states or (8 if mach == 0 else 10)
+    max_states = max_states or 8
+    tol = tol or (1e-2 if mach == 0 else None)
     if deferred:
         return [DeferredCase(
             name=f"compressor_n{n}", title=_compressor_title(n),
-            build=functools.partial(_one_compressor_case, n, mach, formulation, max_states),
+            build=functools.partial(_one_compressor_case, n, mach, formulation, max_states, tol),
             # the phase numbers with complex modes fit both travelling directions: twice the data
             cost=max_states ** 2 * (1 if n == 0 else 2) * 9 * 16) for n in phase_numbers]
     from ..cases import compressor_row
@@ -163,7 +174,7 @@ def compressor_row_cases(phase_numbers=(0, 1), mach=0.0, *, deferred=False, form
             # the pairs a cusp of an acoustic cut-on draws would be nearly undamped lag roots that take over
             # the 1T branch of the state space where their frequencies meet (phase number 1, near 108 m/s)
             fit_options={"pair_damping": PAIR_DAMPING} if formulation == "ms-complex" else {},
-            tol=1e-2,
+            tol=tol,
             units=SI_HZ,
             description=(
                 f"One sector of a {row.n_blades}-blade bladed disk (beam blades on an elastic disk) at "
@@ -172,7 +183,7 @@ def compressor_row_cases(phase_numbers=(0, 1), mach=0.0, *, deferred=False, form
                 f"{'real' if n in (0, row.n_blades / 2) else 'complex'} modes). Retained: the blade's first two "
                 f"bending modes and first torsion mode, {', '.join(f'{x} {fx:.1f} Hz' for x, fx in zip(names, f))} "
                 f"in vacuo (sector modes {sector}). Flat-plate cascade strip aerodynamics "
-                f"({_INCOMPRESSIBLE if mach == 0 else f'compressible, Mach number {mach:g}'}), density {row.density:.4g} kg/m^3, reference chord {row.reference_length:.4g} m, "
+                f"({_aerodynamics_text(mach, tol, max_states)}), density {row.density:.4g} kg/m^3, reference chord {row.reference_length:.4g} m, "
                 f"nominal inflow {row.nominal_speed:g} m/s (mass flow {row.density * annulus * row.nominal_speed:.0f} kg/s "
                 f"through the {annulus:.3g} m^2 annulus)."
             ),
@@ -183,10 +194,19 @@ def compressor_row_cases(phase_numbers=(0, 1), mach=0.0, *, deferred=False, form
     return cases
 
 
-_INCOMPRESSIBLE = (
-    "incompressible; at the paper's inlet Mach number 0.5 the acoustic duct modes of phase number 1 cut on "
-    "across the k band of the 1F roots, no minimum-state model within reach meets J <= 0.01 and the fits take "
-    "more than the main job's time: `flutter study compressor --mach 0.5` runs it, see the README")
+def _aerodynamics_text(mach, tol, max_states):
+    """The report's words on the strips' flow and what it means for the fit."""
+    if mach == 0:
+        return ("incompressible vortex lattice, `flutter study --mach 0`; the main job runs the paper's inlet Mach "
+                f"number {COMPRESSOR_MACH:g}")
+    paper = " (the paper's inlet)" if mach == COMPRESSOR_MACH else ""
+    text = (f"compressible, Mach number {mach:g}{paper}: the "
+            "strips' acoustic duct modes cut on inside the k band of the blade's roots, square-root cusps of A(ik)")
+    if tol is None:
+        text += (f" that no model of {max_states} states fits to J <= 0.01; the pole selection keeps the lowest J "
+                 f"with at most {max_states} states (the paper's size for phase number 1), and the comparison of "
+                 "the methods below shows what that model gives")
+    return text
 
 #: Smallest damping ratio of the complex pole pairs of the compressible compressor row's fits.
 PAIR_DAMPING = 0.05
@@ -199,9 +219,9 @@ def _compressor_title(n):
     return f"Compressor row, phase number {n} (sigma = {360.0 * n / _N_BLADES:.4g} deg)"
 
 
-def _one_compressor_case(n, mach, formulation, max_states):
+def _one_compressor_case(n, mach, formulation, max_states, tol):
     """The compressor case of phase number n (what a :class:`DeferredCase` of it builds)."""
-    return compressor_row_cases([n], mach, formulation=formulation, max_states=max_states)[0]
+    return compressor_row_cases([n], mach, formulation=formulation, max_states=max_states, tol=tol)[0]
 
 
 def _relabel(table, names):
@@ -290,7 +310,7 @@ CASES = {
 }
 
 
-def default_cases(deferred=False, mach=0.0):
+def default_cases(deferred=False, mach=COMPRESSOR_MACH):
     """The embedded default: the compressor row (phase numbers 0 and 1) and the typical section.
 
     ``deferred``: the compressor cases as :class:`DeferredCase` (built by the workers of
