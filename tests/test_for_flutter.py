@@ -173,11 +173,14 @@ def test_nastran_like_dlm_wing_keeps_the_tables_quasi_steady_roots_up_to_220(nas
 
     Before the quasi-steady slope of the rigid columns was matched, the Mach 0.5 model's double zero root
     was split into 0.018 and +0.20 /s at 120 m/s (+0.41 /s at 220 m/s), flagged as unstable outside branches.
+    The warm-started fits of the loop have a log-spaced start beside the warm one: with the warm start alone
+    (fit_minimum_state counts initial_poles among the restarts) both took 5 states.
     """
     system, table = nastran_like.system, nastran_like.gaf(mach=mach)
     V = np.linspace(120.0, 220.0, 26)
     fit = rfa.fit_for_flutter(table, system, V)
-    assert fit.status == "converged" and fit.model.n_states <= 5
+    assert fit.status == "converged" and fit.model.n_states == (3 if mach else 2)
+    assert [r["start"] for r in fit.model.fit_info["restarts"]] == ["initial_poles", "log-spaced"]
     res = _assert_quasi_steady_roots_are_the_tables(system, table, fit.model, V)
     assert res.info["unstable_outside_branches"] is None
     assert not fit.kept.unverified
