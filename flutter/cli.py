@@ -173,23 +173,28 @@ def cmd_fit(args):
 
     if args.tol is not None and not args.auto:
         raise InputError("--tol is the target J of the automatic selection: give it with --auto")
+    if args.budget and not args.auto:
+        raise InputError("--budget is a rule of the automatic selection: give it with --auto")
+    if args.budget and args.tol is not None:
+        raise InputError("--budget (the lowest J up to --poles) and --tol (the smallest model with J <= tol) are two "
+                         "rules of --auto: give one")
     out = _output_file(args.out or Path(args.table).with_suffix("").as_posix() + f"_{args.method}.npz",
                        (".npz",), "model file")
     import rfa
 
     if args.method not in rfa.formulations():
         raise InputError(f"unknown --method {args.method!r}: available: {', '.join(rfa.formulations())}")
+    extra = _fit_options(args)
     table = _load_table(args.table)
     back = None if args.backward_table is None else _load_table(args.backward_table)
     form = rfa.get_formulation(args.method)
     if args.system is not None or args.speeds is not None:
-        return _fit_for_flutter(args, table, back, form, out)
+        return _fit_for_flutter(args, table, back, form, out, extra)
     args.poles = 4 if args.poles is None else args.poles
     args.restarts = 5 if args.restarts is None else args.restarts
     failure = None
-    extra = _fit_options(args)
     if args.auto:
-        tol = 1e-2 if args.tol is None else args.tol
+        tol = None if args.budget else 1e-2 if args.tol is None else args.tol
         max_states = form.states(args.poles, table.n_modes)[1]  # --poles is the largest size (Roger: m states per lag)
         sel = rfa.select_poles(table, formulation=form.name, max_states=max_states, tol=tol,
                                restarts=args.restarts, seed=args.seed, backward_table=back, **extra)
@@ -219,11 +224,18 @@ def cmd_fit(args):
 
 
 def _fit_options(args):
-    """Options of the formulation's fit given on the command line (only those given)."""
-    return {} if args.pair_damping is None else {"pair_damping": args.pair_damping}
+    """Options of the formulation's fit given on the command line (only those given), checked."""
+    if args.pair_damping is None:
+        return {}
+    if args.method != "ms-complex":
+        raise InputError(f"--pair-damping is the smallest damping ratio of the complex pole pairs of --method "
+                         f"ms-complex; --method {args.method} has no pairs to damp")
+    if not 0.0 <= args.pair_damping < 1.0:
+        raise InputError(f"--pair-damping must be a damping ratio, 0 <= Z < 1, got {args.pair_damping:g}")
+    return {"pair_damping": args.pair_damping}
 
 
-def _fit_for_flutter(args, table, back, form, out):
+def _fit_for_flutter(args, table, back, form, out, extra):
     """``fit --system --speeds``: the flutter-aware automatic fit (rfa.fit_for_flutter with this package's p-k
     and state space). The model is written whatever its status; none meeting the tolerances is a solver failure."""
     import json
@@ -244,7 +256,7 @@ def _fit_for_flutter(args, table, back, form, out):
     max_states = None if args.poles is None else form.states(args.poles, table.n_modes)[1]
     fit = rfa.fit_for_flutter(table, system, args.speeds, formulation=form.name, max_states=max_states,
                               restarts=1 if args.restarts is None else args.restarts, seed=args.seed,
-                              analysis=FitAnalysis(), **_fit_options(args))
+                              analysis=FitAnalysis(), **extra)
     model, kept = fit.model, fit.kept
     model.save(out, table=table)
     err = rfa.fit_error(model, table)
@@ -628,6 +640,8 @@ def build_parser():
     p.add_argument("--auto", action="store_true",
                    help="automatic selection: the smallest model with J <= --tol, up to --poles (any --method)")
     p.add_argument("--tol", type=_positive_float, default=None, help="target J of --auto (default: 0.01)")
+    p.add_argument("--budget", action="store_true",
+                   help="with --auto: no target J, the lowest J of the sizes up to --poles (a state budget)")
     p.add_argument("--system", default=None,
                    help="system file (.npz): with --speeds, the flutter-aware automatic fit (k range, weights and size "
                         "from the flutter roots; rfa.fit_for_flutter) (default: none)")

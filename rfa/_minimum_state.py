@@ -389,9 +389,11 @@ class _NLSProblem:
             if status == "Maximum_Iterations_Exceeded" and its < limit:
                 # no minimum within its reach (poles drifting along their constraints): Gauss-Newton goes on,
                 # watched again; a second stall ends the run as _STALLED (not converged, reported so)
+                again = its
                 out, status, more = self._ipopt(self._solver(limit - its, warm=True), np.asarray(out["x"]).ravel(),
                                                 {"lam_x0": out["lam_x"], "lam_g0": out["lam_g"]})
                 its += more
+                log.info("MS-NLS: Gauss-Newton again from iteration %d: %s at %d", again, status, its)
         elif status == _STALLED:  # stalled at the iteration limit itself: nothing left to switch to
             status = "Maximum_Iterations_Exceeded"
         # the bounds hold to IPOPT's bound_relax_factor: clip onto the stable intervals

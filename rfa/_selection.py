@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .checks import integer
+from .checks import integer, positive
 from ._error import fit_error
 from ._fitdata import FitData, TooFewDataError, check_pole_bounds
 from ._for_flutter import _criterion, _fit_normalisation, _fit_size, _sizes
@@ -26,6 +26,11 @@ from ._roger_lags import optimize_roger_lags  # noqa: F401  (its former home)
 __all__ = ["PoleSelection", "SelectionPoint", "select_poles"]
 
 log = logging.getLogger(__name__)
+
+#: J of two sizes closer than this (relative), or both below _EXACT_J (exact to rounding), are a tie, which
+#: the smaller model wins (tol=None)
+_TIE = 1e-8
+_EXACT_J = 1e-12
 
 
 @dataclass(frozen=True)
@@ -144,9 +149,10 @@ def select_poles(table, formulation="ms", *, max_states=8, tol=1e-3, restarts=3,
         Target J (Appendix A, with ``weights``). None: no target but a state budget, for
         tables on which no useful J is reachable with ``max_states`` (the compressible
         compressor row, whose acoustic cut-on cusps leave J = 0.05-0.4 at 8 states): every
-        size up to ``max_states`` is fitted and the model is the one of lowest J (no
-        warning about a target; ``stop_at_tol`` does not apply). Not with the flutter
-        criterion.
+        size up to ``max_states`` is fitted and the model is the one of lowest J, the
+        smaller one on a tie (J within 1e-8 relative, or both below 1e-12: exact to
+        rounding); no warning about a target; ``stop_at_tol`` does not apply. Not with the
+        flutter criterion.
     restarts, seed : int
         Starts per size for the minimum-state fits and their seed.
     weights : array_like, optional
@@ -193,14 +199,19 @@ def select_poles(table, formulation="ms", *, max_states=8, tol=1e-3, restarts=3,
     >>> sel = rfa.select_poles(tab, "ms", max_states=4, tol=1e-8)
     >>> sel.model.n_states
     2
+
+    A state budget: every size up to ``max_states``, the lowest J kept.
+
+    >>> budget = rfa.select_poles(tab, "ms", max_states=3, tol=None)
+    >>> [p.n_states for p in budget.points], budget.model.n_states
+    ([1, 2, 3], 2)
     """
     form = get_formulation(formulation)
     formulation = form.name
     max_states = integer("max_states", max_states, 1)
     restarts = integer("restarts", restarts, 1)
-    if tol is not None and not (isinstance(tol, (int, float, np.floating, np.integer)) and not isinstance(tol, bool)
-                                and np.isfinite(tol) and tol > 0):
-        raise ValueError(f"tol must be a positive number (target J) or None (a state budget), got {tol!r}")
+    if tol is not None:
+        tol = positive("tol (the target J; None: a state budget)", tol)
     form.check_options(fit_options)
     if (system is None) != (speeds is None):
         raise ValueError("system and speeds go together: give both for the flutter criterion, or neither")
@@ -260,8 +271,9 @@ def select_poles(table, formulation="ms", *, max_states=8, tol=1e-3, restarts=3,
     if not_converged:
         warnings.warn(f"select_poles: the fits with {not_converged} poles/lags did not converge (see points)",
                       RuntimeWarning, stacklevel=2)
-    if tol is None:  # a state budget: the lowest J (the earlier size on a tie)
-        chosen = min(points, key=lambda p: p.J).model
+    if tol is None:  # a state budget: the lowest J, the smaller model where J differs only by rounding
+        low = min(p.J for p in points)
+        chosen = next(p.model for p in points if p.J <= max(low * (1 + _TIE), _EXACT_J))
     elif chosen is None:
         warnings.warn(f"select_poles: no {formulation} model with at most {max_states} states reaches J <= {tol:g} "
                       f"(best J = {min(p.J for p in points):.4g})", RuntimeWarning, stacklevel=2)

@@ -4,7 +4,7 @@ Every formulation of the registry (Roger, minimum state by NLS and by ALS, minim
 complex-conjugate pole pairs, the extended matrix-Padé form, and the peers: vector fitting
 through scikit-rf and AAA through scipy when installed) is fitted at a few sizes on each
 table: the typical section, the compressor row at phase numbers 0 and 1 (two-sided: both
-travelling directions; the main job's incompressible strips and blade modes 1F, 2F, 1T), the
+travelling directions; incompressible strips, ``flutter study --mach 0``, blade modes 1F, 2F, 1T), the
 12-mode Goland strip wing and the Nastran-like DLM wing (10 normal modes with rigid and
 in-plane modes, Mach 0.5, the main job's ``wing`` case). For each fit the table gives the J of
 Appendix A, the scale-free J_modal (modal normalisation, the same in any units: the DLM table
@@ -53,7 +53,8 @@ BIG_OPTIONS = {"ms": {"restarts": 1}, "ms-complex": {"restarts": 1}, "als": {"re
 def cases(names=None):
     """{name: dict(table, backward_table, system, speeds, V_pk, omega_pk, pk_time)}; p-k on each table.
 
-    The section, compressor and DLM wing cases are the main job's (:mod:`flutter.study`).
+    The section and DLM wing cases are the main job's (:mod:`flutter.study`), the compressor its
+    incompressible variant (``mach=0``).
     """
     from flutter.cases import strip_wing
     from flutter.study import compressor_row_cases, dlm_wing_case, typical_section_case

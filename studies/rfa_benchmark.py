@@ -323,6 +323,8 @@ from threadpoolctl import threadpool_limits
 tab = rfa.GAFTable.load(sys.argv[1])
 back = rfa.GAFTable.load(sys.argv[2]) if os.path.exists(sys.argv[2]) else None
 opts = json.loads(sys.argv[3])
+if opts.get("tol", 1.0) is None:  # a state budget, which older checkouts do not take: every size, the lowest J
+    opts.update(tol=1e-300, stop_at_tol=False)
 with threadpool_limits(1), warnings.catch_warnings():
     warnings.simplefilter("ignore")
     t0, c0 = time.perf_counter(), time.process_time()

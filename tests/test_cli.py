@@ -96,9 +96,11 @@ def test_fit_for_flutter(case_files, capsys):
         (["study", "section", "--out", "section_table.csv"], "exists and is not a folder"),
         (["study", "section", "--mach", "0.5"], "--mach is the Mach number of the compressor row's cascade strips"),
         (["study", "compressor", "--mach", "1.2"], "--mach must be a subsonic Mach number"),
-        (["fit", "section_table.csv", "--method", "roger", "--pair-damping", "0.1"], "apply to other formulations"),
+        (["fit", "section_table.csv", "--pair-damping", "0.1"], "--method ms has no pairs to damp"),
         (["fit", "section_table.csv", "--method", "ms-complex", "--pair-damping", "2"],
-         "pair_damping must be a damping ratio"),
+         "--pair-damping must be a damping ratio, 0 <= Z < 1, got 2"),
+        (["fit", "section_table.csv", "--budget"], "--budget is a rule of the automatic selection"),
+        (["fit", "section_table.csv", "--auto", "--budget", "--tol", "0.1"], "two rules of --auto: give one"),
     ],
 )
 def test_bad_input_is_one_line(case_files, args, message):

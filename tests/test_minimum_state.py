@@ -156,7 +156,7 @@ def test_a_second_stall_ends_the_run_as_stalled(monkeypatch):
     tab, _ = _known(3, -np.geomspace(0.05, 1.5, 6), seed=1, nk=40)
     with pytest.warns(RuntimeWarning, match="stalled .* again after 2 with the exact one"):
         model = rfa.fit_minimum_state(tab, 6, restarts=1, max_iter=200)
-    run = model.fit_info["restarts"][-1]
+    [run] = model.fit_info["restarts"]  # restarts=1 and no pairs: the log-spaced start alone
     assert model.fit_info["status"] == run["status"] == "Stalled" and model.fit_info["converged"] is False
     assert run["exact_hessian_from"] <= 3 and run["iterations"] < 20  # three short phases, not 200 iterations
 

@@ -38,15 +38,25 @@ def test_front_is_monotone_and_no_tol_warns(section_table):
         assert p.J == pytest.approx(rfa.fit_error(p.model, section_table).J, rel=1e-12)
 
 
-def test_no_target_is_a_state_budget(section_table):
-    """tol=None: every size up to max_states is fitted, the lowest J is the model, and nothing is warned
-    (the section's J falls from 0.08 to 5e-4 over 1-4 poles and meets no target of 1e-9)."""
+def test_no_target_is_a_state_budget(section_table, monkeypatch):
+    """tol=None: every size up to max_states is fitted, the model is the one of lowest J (not the largest),
+    and nothing is warned. The section's J falls from 0.08 to 5e-4 over 1-4 poles; the 4-pole fit's J as the
+    selection sees it is raised 1000 times, so that the lowest J is the 3-pole fit's."""
+    import dataclasses
+
+    import rfa._selection as selection
+
+    def worse_at_four(model, table, **kw):
+        err = rfa.fit_error(model, table, **kw)
+        return dataclasses.replace(err, J=1e3 * err.J) if model.n_states == 4 else err
+
+    monkeypatch.setattr(selection, "fit_error", worse_at_four)
     with warnings.catch_warnings():
         warnings.simplefilter("error", RuntimeWarning)
         sel = rfa.select_poles(section_table, "ms", max_states=4, tol=None, restarts=1)
     assert [p.n_states for p in sel.points] == [1, 2, 3, 4] and sel.tol is None
-    best = min(sel.points, key=lambda p: p.J)
-    assert sel.model is best.model and "tol=None" in repr(sel)
+    assert sel.model is sel.points[2].model and sel.points[2].J < min(p.J for p in sel.points[:2] + sel.points[3:])
+    assert "tol=None" in repr(sel)
     with pytest.raises(ValueError, match="a state budget"):
         rfa.select_poles(section_table, "ms", tol="none")
     with pytest.raises(ValueError, match="tol=None .* flutter tolerances decide"):

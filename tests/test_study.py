@@ -149,7 +149,7 @@ def test_a_failing_case_is_reported_and_the_others_kept(tmp_path):
 
 
 @pytest.mark.parametrize("mach", [0.5, 0.0])
-def test_compressor_row_phase_one_time_and_frequency_domains_agree(tmp_path, mach):
+def test_compressor_row_phase_one_time_and_frequency_domains_agree(tmp_path, mach, monkeypatch, capsys):
     """Issue acceptance: time-domain and frequency-domain frequencies within 1 %, damping within 10 %.
 
     Phase number 1 has complex modes: both travelling directions are fitted (tables of n
@@ -167,12 +167,21 @@ def test_compressor_row_phase_one_time_and_frequency_domains_agree(tmp_path, mac
         assert fit["method"] == "ms-complex" and fit["tol"] is None and fit["tol_met"] is None
         assert [row[0] for row in fit["front"]] == list(range(1, 9))
         assert fit["J"] == min(row[1] for row in fit["front"]) and not res["warnings"]
-        text = (tmp_path / "report.md").read_text()
-        assert "the selection keeps the lowest J of Appendix A (a state budget: no J target)" in text
-        assert (f"flutter fit compressor_n1_table.csv --method ms-complex --poles {fit['size']} --seed {fit['size']} "
-                "--pair-damping 0.05 --restarts 1 --backward-table compressor_n1_backward_table.csv") in text
+        assert "the selection keeps the lowest J of Appendix A (a state budget: no J target)" in (
+            tmp_path / "report.md").read_text()
     else:
         assert fit["method"] == "ms" and fit["J"] <= 1e-2 and fit["tol_met"]
+    # the report's command line redoes the fit from the files beside it: the same model
+    import shlex
+
+    from flutter.cli import main
+
+    [line] = [x for x in (tmp_path / "report.md").read_text().splitlines() if x.startswith("flutter fit ")]
+    assert ("--auto --poles 8 --budget --pair-damping 0.05" if mach else "--auto --poles 8 --tol 0.01") in line
+    monkeypatch.chdir(tmp_path)
+    capsys.readouterr()
+    assert main(["--quiet"] + shlex.split(line)[1:] + ["--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["J"] == pytest.approx(fit["J"], rel=1e-9)
     assert res["table"]["labels"] == ["1F", "2F", "1T"]  # blade mode names, not sector mode numbers
     for key in ("file", "system_file", "backward_file"):
         assert (tmp_path / res["table"][key]).exists(), key
@@ -192,6 +201,25 @@ def test_compressor_row_phase_one_time_and_frequency_domains_agree(tmp_path, mac
             assert abs(t["damping"] - p["damping"]) <= 0.1 * max(abs(p["damping"]), 1e-3)
     V_ss, V_pk = (res["flutter"][m]["flutter_velocity"] for m in ("state_space", "pk"))
     assert (V_ss is None and V_pk is None) or V_ss == pytest.approx(V_pk, rel=1e-2)  # same verdict on stability
+
+
+def test_a_failing_report_keeps_what_was_computed(tmp_path, monkeypatch):
+    """An error while writing report.md (a formatting bug, say) leaves the run's results, figures and files in
+    place, and the error says where they are."""
+    import flutter.study._runner as runner
+
+    def broken(*args, **kwargs):
+        raise TypeError("unsupported format string")
+
+    monkeypatch.setattr(runner, "write_report", broken)
+    out = tmp_path / "report"
+    with pytest.raises(TypeError, match="unsupported format string") as exc:
+        run_study([typical_section_case()], out, progress=False, jobs=1)
+    assert any("the results are kept in" in note for note in exc.value.__notes__)
+    names = sorted(p.name for p in out.iterdir())
+    assert "report.md" not in names and "results.json" in names and "section_fit.png" in names
+    assert json.loads((out / "results.json").read_text())[0]["name"] == "section"
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temporary folder left
 
 
 def test_permission_errors_name_the_report_folder(tmp_path, monkeypatch):
@@ -341,7 +369,7 @@ def test_deferred_compressor_cases_build_the_direct_ones():
     # and its description says why
     assert (built.formulation, built.max_states, built.tol) == ("ms-complex", 8, None)
     assert built.fit_options == {"pair_damping": 0.05}
-    assert "compressible, Mach number 0.5 (the paper's inlet)" in built.description
+    assert "compressible, Mach number 0.5, the paper's inlet:" in built.description
     assert "the pole selection keeps the lowest J with at most 8 states" in built.description
     # the incompressible variant: real poles and a target J
     [lattice] = compressor_row_cases([1], mach=0.0, deferred=True)

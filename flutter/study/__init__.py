@@ -71,7 +71,7 @@ COMPRESSOR_MACH = 0.5
 
 
 def compressor_row_cases(phase_numbers=(0, 1), mach=COMPRESSOR_MACH, *, deferred=False, formulation=None,
-                         max_states=None, tol=None, store=None):
+                         max_states=8, tol="default", store=None):
     """The built-in 22-blade compressor row, one case per phase number (like the paper's Case 2).
 
     The blade's first two bending modes and first torsion mode per phase number
@@ -92,11 +92,11 @@ def compressor_row_cases(phase_numbers=(0, 1), mach=COMPRESSOR_MACH, *, deferred
     formulation : str, optional
         Of the pole selection; default "ms" (real poles) at Mach 0 and "ms-complex"
         (complex-conjugate pole pairs, which the acoustic resonances call for) above.
-    max_states : int, optional
-        Largest model of the pole selection; default 8 (the paper's Case 2: 6 and 8 poles).
-    tol : float, optional
-        Target J of the pole selection; default 0.01 at Mach 0 and none above (a state
-        budget: the lowest J with at most ``max_states`` states, see Notes).
+    max_states : int
+        Largest model of the pole selection (the paper's Case 2: 6 and 8 poles).
+    tol : float or None or "default"
+        Target J of the pole selection; None: a state budget, the lowest J with at most
+        ``max_states`` states; "default": 0.01 at Mach 0, a state budget above (see Notes).
     store : flutter.aero.CoefficientStore, optional
         Of the strips' cascade coefficients; default the shipped one (:mod:`flutter.study._tables`:
         the strips of these cases at Mach 0 and 0.5, the others are solved).
@@ -134,8 +134,8 @@ def compressor_row_cases(phase_numbers=(0, 1), mach=COMPRESSOR_MACH, *, deferred
     """
     phase_numbers = [int(n) for n in phase_numbers]
     formulation = formulation or ("ms" if mach == 0 else "ms-complex")
-    max_states = max_states or 8
-    tol = tol or (1e-2 if mach == 0 else None)
+    if isinstance(tol, str) and tol == "default":
+        tol = 1e-2 if mach == 0 else None
     if deferred:
         return [DeferredCase(
             name=f"compressor_n{n}", title=_compressor_title(n),
@@ -195,18 +195,19 @@ def compressor_row_cases(phase_numbers=(0, 1), mach=COMPRESSOR_MACH, *, deferred
 
 
 def _aerodynamics_text(mach, tol, max_states):
-    """The report's words on the strips' flow and what it means for the fit."""
+    """The report's words on the strips' flow and, with a state budget, why the fit has one."""
     if mach == 0:
         return ("incompressible vortex lattice, `flutter study --mach 0`; the main job runs the paper's inlet Mach "
                 f"number {COMPRESSOR_MACH:g}")
-    paper = " (the paper's inlet)" if mach == COMPRESSOR_MACH else ""
-    text = (f"compressible, Mach number {mach:g}{paper}: the "
-            "strips' acoustic duct modes cut on inside the k band of the blade's roots, square-root cusps of A(ik)")
+    paper = ", the paper's inlet" if mach == COMPRESSOR_MACH else ""
+    text = (f"compressible, Mach number {mach:g}{paper}: the strips' acoustic duct modes cut on in the k band of "
+            "the blade's roots or above it, square-root cusps of A(ik)")
     if tol is None:
-        text += (f" that no model of {max_states} states fits to J <= 0.01; the pole selection keeps the lowest J "
-                 f"with at most {max_states} states (the paper's size for phase number 1), and the comparison of "
-                 "the methods below shows what that model gives")
+        text += (f"; the pole selection keeps the lowest J with at most {max_states} states (a state budget: the "
+                 "cusps keep J far above 0.01, see the fit below; the paper fitted its Case 2 with 6 and 8 poles), "
+                 "and the comparison of the methods shows what that model gives")
     return text
+
 
 #: Smallest damping ratio of the complex pole pairs of the compressible compressor row's fits.
 PAIR_DAMPING = 0.05

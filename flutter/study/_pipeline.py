@@ -84,8 +84,9 @@ class StudyCase:
         The same as names ("m/s" with "Hz" or "rad/s"; "b omega_theta" with "omega_theta");
         set from ``units`` when not given.
     fit_options : dict
-        Further options of the formulation's fit for the pole selection (for example
-        ``pair_damping`` of the compressible compressor row's complex pairs).
+        Further options of the formulation's fit, for the pole selection and the
+        flutter-aware fit alike (for example ``pair_damping`` of the compressible compressor
+        row's complex pairs).
     restarts : int
         Starts per size of the pole selection (``restarts`` of :func:`rfa.fit_minimum_state`):
         1 runs the continuation from the previous size and log-spaced poles (real-pole
@@ -504,7 +505,7 @@ def _flutter_fit(case, form):
     states and J for the figure. Tolerances not met: its warning goes into the report's notes.
     """
     fit = rfa.fit_for_flutter(case.table, case.system, case.velocities, formulation=form.name,
-                              max_states=case.max_states, restarts=case.restarts)
+                              max_states=case.max_states, restarts=case.restarts, **case.fit_options)
     ref = fit.reference.flutter
     record = {
         "criterion": "flutter", "status": fit.status, "max_states": int(max(it.n_states for it in fit.iterations)

@@ -68,35 +68,45 @@ def _starts(fit):
     return text
 
 
+#: Fit options the command line takes (``flutter fit``), by their flags.
+_FIT_FLAGS = {"pair_damping": "--pair-damping"}
+
+
 def _rerun(res):
-    """Command lines that redo the case's fit and sweeps from the files beside the report."""
+    """Command lines that redo the case's fit and sweeps from the files beside the report.
+
+    A fit option the command line has no flag for is named in a comment line after them.
+    """
     tab, fit = res["table"], res["fit"]
     back = f" --backward-table {tab['backward_file']}" if tab.get("backward_file") else ""
     V0, V1 = res["speed_range"]
     speeds = f"{V0:g}:{V1:g}:{res['n_speeds']}"
     units = " --units omega_theta" if res.get("nondimensional") else ""
+    method = "" if fit.get("method", "ms") == "ms" else f" --method {fit['method']}"
+    given = fit.get("options", {})
+    options = "".join(f" {_FIT_FLAGS[key]} {value:g}" for key, value in given.items() if key in _FIT_FLAGS)
+    others = {key: value for key, value in given.items() if key not in _FIT_FLAGS}
     if fit.get("criterion") == "flutter":
-        refit = (f"flutter fit {tab['file']} --system {tab['system_file']} --speeds {speeds} "
-                 f"--poles {fit['max_states']} --restarts {fit.get('restarts', 1)} --out my_model.npz")
+        refit = (f"flutter fit {tab['file']}{method} --system {tab['system_file']} --speeds {speeds} "
+                 f"--poles {fit['max_states']}{options} --restarts {fit.get('restarts', 1)} --out my_model.npz")
     else:
-        method = "" if fit.get("method", "ms") == "ms" else f" --method {fit['method']}"
-        options = "".join(f" --{key.replace('_', '-')} {value:g}" for key, value in fit.get("options", {}).items())
-        # a state budget (no target J) is the fit of the chosen size: the selection fits each size on its own,
-        # size n with the seed n (rfa.select_poles: seed + n; the starts' D are drawn from it)
-        size = (f"--poles {fit['size']} --seed {fit['size']}" if fit["tol"] is None else
-                f"--auto --poles {fit['largest_size']} --tol {fit['tol']:g}")
-        refit = (f"flutter fit {tab['file']}{method} {size}{options} --restarts {fit.get('restarts', 1)}{back} "
-                 "--out my_model.npz")
-    return [
+        rule = "--budget" if fit["tol"] is None else f"--tol {fit['tol']:g}"
+        refit = (f"flutter fit {tab['file']}{method} --auto --poles {fit['largest_size']} {rule}{options} "
+                 f"--restarts {fit.get('restarts', 1)}{back} --out my_model.npz")
+    lines = [
         refit,
         f"flutter sweep {fit['model_file']} --system {tab['system_file']} --speeds {speeds}{units} --out ms.png",
         f"flutter sweep {tab['file']} --system {tab['system_file']} --speeds {speeds}{back}{units} --out pk.png",
     ]
+    if others:
+        lines.append("# the fit also had options the command line does not take: "
+                     + ", ".join(f"{key}={value!r}" for key, value in others.items()))
+    return lines
 
 
 def _selection_lines(fit):
     """The pole selection by J: how it chose, the model, the error against states."""
-    sizes, rule = ((f"sizes 1 to {fit['front'][-1][0]} states", "keeps the lowest J of Appendix A (a state budget: "
+    sizes, rule = ((f"every size up to {fit['front'][-1][0]} states", "keeps the lowest J of Appendix A (a state budget: "
                     "no J target)") if fit["tol"] is None else
                    (f"sizes 1, 2, ... states until J <= {fit['tol']:g}", "stops on J of Appendix A"))
     lines = [

@@ -223,7 +223,9 @@ def run_study(cases=None, out="report", *, progress=True, title="Flutter study",
     list of dict
         The results of :func:`run_case`, as written to ``results.json``. A case whose
         solver failed holds only ``name``, ``title`` and ``error`` (the message), and the
-        report says so; the other cases are unaffected.
+        report says so; the other cases are unaffected. Should writing ``report.md`` fail,
+        the folder is moved into place without it (the results, figures and files of the
+        run are kept) and the error is raised with a note saying so.
     """
     from . import default_cases
 
@@ -258,8 +260,16 @@ def run_study(cases=None, out="report", *, progress=True, title="Flutter study",
         # the CPU time of this process since the start (its imports included when ``started`` is given) and
         # of the workers, reaped by now
         cpu = _cpu_seconds() - (0.0 if started is not None else cpu0)
-        write_report(results, tmp / "report.md", title=title, elapsed=time.perf_counter() - start, jobs=jobs,
-                     cpu=cpu, load=load)
+        try:
+            write_report(results, tmp / "report.md", title=title, elapsed=time.perf_counter() - start, jobs=jobs,
+                         cpu=cpu, load=load)
+        except Exception as exc:  # what was computed is kept: the folder without its report
+            with contextlib.suppress(FileNotFoundError):
+                (tmp / "report.md").unlink()
+            _move_into_place(tmp, out)
+            exc.add_note(f"the report was not written; the results are kept in {str(out)!r} (results.json, the "
+                         "figures, tables, systems and models)")
+            raise
         _move_into_place(tmp, out)
     finally:
         with contextlib.suppress(FileNotFoundError):
