@@ -210,7 +210,10 @@ def cmd_fit(args):
     err = rfa.fit_error(model, table, backward_table=back)
     model.save(out, table=table)
     poles = [p if isinstance(p, float) else [p.real, p.imag] for p in model.poles.tolist()]  # pairs: [Re, Im]
-    report = {"model": str(out), "method": args.method, "auto": bool(args.auto), "n_states": model.n_states,
+    report = {"model": str(out), "method": args.method, "auto": bool(args.auto),
+              "rule": ("budget" if args.budget else "tol") if args.auto else None,
+              "tol": (None if args.budget else 1e-2 if args.tol is None else args.tol) if args.auto else None,
+              "n_states": model.n_states,
               "poles": poles, "J": float(err.J), "max_relative_error": float(err.max_relative_error)}
     if args.json:
         print(__import__("json").dumps(report, indent=2))
@@ -785,15 +788,20 @@ def _run(args, name):
         with threadpool_limits(limits=1):
             code = args.func(args)
     except SolverFailure as exc:
-        print(f"{name}: solver failure: {exc}", file=sys.stderr)
+        print(f"{name}: solver failure: {_with_notes(exc)}", file=sys.stderr)
         return EXIT_SOLVER
     except (InputError, ValueError, OSError) as exc:  # bad files, folders, options
-        print(f"{name}: error: {exc}", file=sys.stderr)
+        print(f"{name}: error: {_with_notes(exc)}", file=sys.stderr)
         return EXIT_INPUT
     except (RuntimeError, ArithmeticError, np.linalg.LinAlgError) as exc:
-        print(f"{name}: solver failure: {type(exc).__name__}: {exc}", file=sys.stderr)
+        print(f"{name}: solver failure: {type(exc).__name__}: {_with_notes(exc)}", file=sys.stderr)
         return EXIT_SOLVER
     return code or 0
+
+
+def _with_notes(exc):
+    """The message of ``exc`` and its notes (what was kept of a study whose report failed), on one line."""
+    return "; ".join([str(exc), *getattr(exc, "__notes__", ())])
 
 
 if __name__ == "__main__":

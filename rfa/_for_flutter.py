@@ -928,10 +928,12 @@ def _fit(form, table, n, weights, options, start=None):
     if start is not None and form.name in _WARM_FORMS and "initial_poles" not in options:
         bounds = sweep.get("pole_bounds")  # the user's: the new poles of the band may lie outside
         options["initial_poles"] = start if bounds is None else np.clip(start, min(bounds), max(bounds))
-        # the warm start on top of the restarts (fit_minimum_state counts initial_poles among them): alone it
-        # cost the Nastran-like wing (Mach 0.5, 120-200 m/s) two states, its 2-state reweighted fit ending at a
-        # damping error of 0.14 where the log-spaced start beside it reaches 0.08
-        sweep["restarts"] = sweep.get("restarts", 1) + 1
+        if form.name == "ms":
+            # at least one start beside the warm one (the NLS counts initial_poles among the restarts: with
+            # restarts=1 it would be fitted alone), log-spaced poles: the warm start alone cost the Nastran-like
+            # wing (Mach 0.5, 120-200 m/s) two states, its 2-state reweighted fit ending at a damping error of 0.14
+            # where the log-spaced start reaches 0.08. ALS keeps the warm start and restarts - 1 random ones.
+            sweep["restarts"] = max(sweep.get("restarts", 1), 2)
     return form.fit(table, n, **form.sweep_options(weights=weights, **sweep), **options)
 
 
@@ -1414,8 +1416,9 @@ def fit_for_flutter(table, system, speeds, *, formulation="ms", max_states=None,
         calls for (at most two, :func:`_size_step`) instead of one; False tries every size
         (:func:`rfa.select_poles` with ``system`` finds the smallest adequate one).
     restarts, seed : int
-        Starts per fit and their seed (where the formulation takes them); a fit warm-started
-        from the previous one's poles has that start on top of them.
+        Starts per fit and their seed (where the formulation takes them), the warm start
+        from the previous fit's poles among them; a minimum-state NLS fit warm-started so
+        runs at least two (the warm one and log-spaced poles).
     **fit_options
         Options of the formulation's fit (e.g. ``max_iter``, ``pole_separation`` of the
         minimum-state NLS); an option it does not take is a ``ValueError``.

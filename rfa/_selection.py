@@ -271,9 +271,13 @@ def select_poles(table, formulation="ms", *, max_states=8, tol=1e-3, restarts=3,
     if not_converged:
         warnings.warn(f"select_poles: the fits with {not_converged} poles/lags did not converge (see points)",
                       RuntimeWarning, stacklevel=2)
-    if tol is None:  # a state budget: the lowest J, the smaller model where J differs only by rounding
-        low = min(p.J for p in points)
-        chosen = next(p.model for p in points if p.J <= max(low * (1 + _TIE), _EXACT_J))
+    finite = [p for p in points if np.isfinite(p.J)]
+    if tol is None and finite:  # a state budget: the lowest J, the smaller model where J differs only by rounding
+        low = min(p.J for p in finite)
+        chosen = next(p.model for p in finite if p.J <= max(low * (1 + _TIE), _EXACT_J))
+    elif tol is None:
+        warnings.warn(f"select_poles: no {formulation} fit with at most {max_states} states has a finite J",
+                      RuntimeWarning, stacklevel=2)
     elif chosen is None:
         warnings.warn(f"select_poles: no {formulation} model with at most {max_states} states reaches J <= {tol:g} "
                       f"(best J = {min(p.J for p in points):.4g})", RuntimeWarning, stacklevel=2)

@@ -10,7 +10,9 @@ __all__ = ["positive", "integer"]
 
 
 def positive(name, value):
-    """``value`` as a float, or ``ValueError`` naming ``name`` unless it is a finite number > 0."""
+    """``value`` as a float, or ``ValueError`` naming ``name`` unless it is a finite number > 0 (not a bool)."""
+    if isinstance(value, bool):
+        raise ValueError(f"{name} must be a positive number, got {value!r}")
     try:
         v = float(value)
     except (TypeError, ValueError):

@@ -57,8 +57,9 @@ def test_no_target_is_a_state_budget(section_table, monkeypatch):
     assert [p.n_states for p in sel.points] == [1, 2, 3, 4] and sel.tol is None
     assert sel.model is sel.points[2].model and sel.points[2].J < min(p.J for p in sel.points[:2] + sel.points[3:])
     assert "tol=None" in repr(sel)
-    with pytest.raises(ValueError, match="a state budget"):
-        rfa.select_poles(section_table, "ms", tol="none")
+    for bad in ("none", True, 0.0):  # a string, a bool (not the target 1.0), zero
+        with pytest.raises(ValueError, match="a state budget"):
+            rfa.select_poles(section_table, "ms", tol=bad)
     with pytest.raises(ValueError, match="tol=None .* flutter tolerances decide"):
         rfa.select_poles(section_table, "ms", tol=None, system=typical_section().system, speeds=[1.0, 2.0])
 

@@ -211,14 +211,21 @@ def test_a_failing_report_keeps_what_was_computed(tmp_path, monkeypatch):
     def broken(*args, **kwargs):
         raise TypeError("unsupported format string")
 
-    monkeypatch.setattr(runner, "write_report", broken)
     out = tmp_path / "report"
-    with pytest.raises(TypeError, match="unsupported format string") as exc:
-        run_study([typical_section_case()], out, progress=False, jobs=1)
-    assert any("the results are kept in" in note for note in exc.value.__notes__)
-    names = sorted(p.name for p in out.iterdir())
-    assert "report.md" not in names and "results.json" in names and "section_fit.png" in names
-    assert json.loads((out / "results.json").read_text())[0]["name"] == "section"
+    run_study([typical_section_case()], out, progress=False, jobs=1)  # a previous, complete report
+    before = (out / "report.md").read_text()
+    monkeypatch.setattr(runner, "write_report", broken)
+    for target in (out, tmp_path / "fresh"):  # where a previous report is (kept: the run goes beside it), a free one
+        with pytest.raises(TypeError, match="unsupported format string") as exc:
+            run_study([typical_section_case()], target, progress=False, jobs=1)
+        [note] = exc.value.__notes__
+        beside = [p for p in tmp_path.iterdir() if p.name.startswith("report.unreported-")]
+        kept = beside[0] if target == out else target
+        assert len(beside) == 1 and "what the run computed is kept in" in note and str(kept) in note
+        names = sorted(p.name for p in kept.iterdir())
+        assert "report.md" not in names and "results.json" in names and "section_fit.png" in names
+        assert json.loads((kept / "results.json").read_text())[0]["name"] == "section"
+    assert (out / "report.md").read_text() == before  # the previous report is untouched
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]  # no temporary folder left
 
 
@@ -373,7 +380,8 @@ def test_deferred_compressor_cases_build_the_direct_ones():
     assert "the pole selection keeps the lowest J with at most 8 states" in built.description
     # the incompressible variant: real poles and a target J
     [lattice] = compressor_row_cases([1], mach=0.0, deferred=True)
-    assert lattice.build.args == (1, 0.0, "ms", 8, 1e-2) and lattice.cost > deferred.cost
+    assert lattice.build.args == (1, 0.0, "ms", 8, 1e-2)
+    assert lattice.cost == 2 * deferred.cost  # phase number 1 fits both travelling directions: twice the data
     assert "incompressible vortex lattice" in lattice.resolve().description
 
 

@@ -132,10 +132,15 @@ def compressor_row_cases(phase_numbers=(0, 1), mach=COMPRESSOR_MACH, *, deferred
     ``flutter study --mach 0`` (the incompressible lattice: real poles, J <= 0.01 with 4 and
     8 poles) in the same runs.
     """
+    import rfa
+
     phase_numbers = [int(n) for n in phase_numbers]
     formulation = formulation or ("ms" if mach == 0 else "ms-complex")
+    max_states = rfa.checks.integer("max_states", max_states)
     if isinstance(tol, str) and tol == "default":
         tol = 1e-2 if mach == 0 else None
+    elif tol is not None:
+        tol = rfa.checks.positive("tol (the target J; None: a state budget)", tol)
     if deferred:
         return [DeferredCase(
             name=f"compressor_n{n}", title=_compressor_title(n),
@@ -203,9 +208,9 @@ def _aerodynamics_text(mach, tol, max_states):
     text = (f"compressible, Mach number {mach:g}{paper}: the strips' acoustic duct modes cut on in the k band of "
             "the blade's roots or above it, square-root cusps of A(ik)")
     if tol is None:
-        text += (f"; the pole selection keeps the lowest J with at most {max_states} states (a state budget: the "
-                 "cusps keep J far above 0.01, see the fit below; the paper fitted its Case 2 with 6 and 8 poles), "
-                 "and the comparison of the methods shows what that model gives")
+        text += (f"; the pole selection keeps the lowest J with at most {max_states} states (a state budget, no J "
+                 "target: at Mach 0.5 the cusps keep J above 0.01 with 10 states; the paper fitted its Case 2 with 6 "
+                 "and 8 poles), and the comparison of the methods shows what that model gives")
     return text
 
 

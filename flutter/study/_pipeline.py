@@ -347,6 +347,7 @@ def _run_case(case, out_dir, step):
     result = {"name": name, "title": case.title, "description": case.description, "velocity_unit": units.velocity,
               "frequency_unit": units.frequency, "time_unit": units.time, "nondimensional": units.nondimensional,
               "units": units.sentence(), "speed_range": [float(V[0]), float(V[-1])], "n_speeds": int(V.size),
+              "speeds": V.tolist(),
               "figures": {}, "meta": case.meta}
     table, system, back = case.table, case.system, case.backward_table
     # the inputs beside the results, so that every sweep can be rerun with the command line
@@ -507,7 +508,11 @@ def _flutter_fit(case, form):
     fit = rfa.fit_for_flutter(case.table, case.system, case.velocities, formulation=form.name,
                               max_states=case.max_states, restarts=case.restarts, **case.fit_options)
     ref = fit.reference.flutter
+    m = case.table.n_modes
+    most = int(max(it.n_states for it in fit.iterations) if case.max_states is None else case.max_states)
     record = {
+        # the largest size as the command line's --poles counts it (lags for Roger: m states each)
+        "largest_size": max([n for n in range(1, most + 1) if form.states(n, m)[1] <= most] or [1]),
         "criterion": "flutter", "status": fit.status, "max_states": int(max(it.n_states for it in fit.iterations)
                                                                         if case.max_states is None else case.max_states),
         "n_speeds": int(np.size(case.velocities)), "tol_met": fit.converged, "k_max": fit.k_max,

@@ -80,7 +80,11 @@ def _rerun(res):
     tab, fit = res["table"], res["fit"]
     back = f" --backward-table {tab['backward_file']}" if tab.get("backward_file") else ""
     V0, V1 = res["speed_range"]
-    speeds = f"{V0:g}:{V1:g}:{res['n_speeds']}"
+    V = np.asarray(res.get("speeds", np.linspace(V0, V1, res["n_speeds"])), dtype=float)
+    if V.size > 1 and np.allclose(V, np.linspace(V0, V1, V.size), rtol=1e-12, atol=0):
+        speeds = f"{V0:.12g}:{V1:.12g}:{V.size}"
+    else:  # speeds not evenly spaced: all of them
+        speeds = ",".join(f"{v:.12g}" for v in V)
     units = " --units omega_theta" if res.get("nondimensional") else ""
     method = "" if fit.get("method", "ms") == "ms" else f" --method {fit['method']}"
     given = fit.get("options", {})
@@ -88,7 +92,7 @@ def _rerun(res):
     others = {key: value for key, value in given.items() if key not in _FIT_FLAGS}
     if fit.get("criterion") == "flutter":
         refit = (f"flutter fit {tab['file']}{method} --system {tab['system_file']} --speeds {speeds} "
-                 f"--poles {fit['max_states']}{options} --restarts {fit.get('restarts', 1)} --out my_model.npz")
+                 f"--poles {fit['largest_size']}{options} --restarts {fit.get('restarts', 1)} --out my_model.npz")
     else:
         rule = "--budget" if fit["tol"] is None else f"--tol {fit['tol']:g}"
         refit = (f"flutter fit {tab['file']}{method} --auto --poles {fit['largest_size']} {rule}{options} "
@@ -100,7 +104,7 @@ def _rerun(res):
     ]
     if others:
         lines.append("# the fit also had options the command line does not take: "
-                     + ", ".join(f"{key}={value!r}" for key, value in others.items()))
+                     + ", ".join(f"{key}={' '.join(repr(value).split())}" for key, value in others.items()))
     return lines
 
 

@@ -189,6 +189,20 @@ def _run_parallel(cases, tmp, advance, results, jobs):
         _CASES = ()
 
 
+def _keep_unreported(tmp, out, exc):
+    """What a run whose report (or results.json) could not be written computed, kept: its folder without the
+    report goes to ``out`` if that is free, else beside it (a previous, complete report stays); ``exc`` gets a
+    note saying where."""
+    with contextlib.suppress(FileNotFoundError):
+        (tmp / "report.md").unlink()
+    keep = out
+    if out.exists():
+        keep = out.parent / f"{out.name}.unreported-{time.strftime('%Y%m%d-%H%M%S')}-{secrets.token_hex(2)}"
+    os.rename(tmp, keep)
+    exc.add_note(f"the report was not written; what the run computed is kept in {str(keep)!r} (the figures, "
+                 "tables, systems and models, and results.json if it was written)")
+
+
 def _cpu_seconds():
     """User + system CPU seconds of this process and of its terminated (waited-for) children."""
     t = os.times()
@@ -223,9 +237,10 @@ def run_study(cases=None, out="report", *, progress=True, title="Flutter study",
     list of dict
         The results of :func:`run_case`, as written to ``results.json``. A case whose
         solver failed holds only ``name``, ``title`` and ``error`` (the message), and the
-        report says so; the other cases are unaffected. Should writing ``report.md`` fail,
-        the folder is moved into place without it (the results, figures and files of the
-        run are kept) and the error is raised with a note saying so.
+        report says so; the other cases are unaffected. Should writing ``results.json`` or
+        ``report.md`` fail, the run's folder is kept without the report, as ``out`` or, when
+        ``out`` holds a previous report, beside it, and the error is raised with a note
+        saying where.
     """
     from . import default_cases
 
@@ -256,19 +271,15 @@ def run_study(cases=None, out="report", *, progress=True, title="Flutter study",
                 _run_serial(cases, tmp, advance, results)
             else:
                 _run_parallel(cases, tmp, advance, results, jobs)
-        write_json(results, tmp / "results.json")
         # the CPU time of this process since the start (its imports included when ``started`` is given) and
         # of the workers, reaped by now
         cpu = _cpu_seconds() - (0.0 if started is not None else cpu0)
         try:
+            write_json(results, tmp / "results.json")
             write_report(results, tmp / "report.md", title=title, elapsed=time.perf_counter() - start, jobs=jobs,
                          cpu=cpu, load=load)
-        except Exception as exc:  # what was computed is kept: the folder without its report
-            with contextlib.suppress(FileNotFoundError):
-                (tmp / "report.md").unlink()
-            _move_into_place(tmp, out)
-            exc.add_note(f"the report was not written; the results are kept in {str(out)!r} (results.json, the "
-                         "figures, tables, systems and models)")
+        except Exception as exc:
+            _keep_unreported(tmp, out, exc)
             raise
         _move_into_place(tmp, out)
     finally:
