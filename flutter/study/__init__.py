@@ -128,9 +128,9 @@ def compressor_row_cases(phase_numbers=(0, 1), mach=COMPRESSOR_MACH, *, deferred
     damping at phase number 0, 6.9 % at phase number 1 (the forward 1T; 10 states: 1.1 % and
     4.5 %, for twice the fitting time); along the speed range the damping is up to 22 % off
     where a root crosses a cut-on k (1T near 112 m/s, backward 1F near 205 m/s). ``flutter
-    study`` takes 16.3 s wall, 28.0 s CPU (median of 4 at load 0.5-1.5), 1.06 times the CPU of
-    ``flutter study --mach 0`` (the incompressible lattice: real poles, J <= 0.01 with 4 and
-    8 poles) in the same runs.
+    study`` takes 16.3-17.1 s wall, 28.0-28.2 s CPU (medians of 4 and 3 runs at load 0.5-1.9),
+    1.06-1.15 times the CPU of ``flutter study --mach 0`` (the incompressible lattice: real
+    poles, J <= 0.01 with 4 and 8 poles) in the same runs.
     """
     import rfa
 
