@@ -257,6 +257,8 @@ def test_case_units_from_names_or_units():
     assert (case.velocity_unit, case.frequency_unit) == ("b omega_theta", "omega_theta")
     with pytest.raises(ValueError, match="contradicts"):
         StudyCase(**kw, units=TYPICAL_SECTION, frequency_unit="Hz")
+    with pytest.raises(ValueError, match=r"fit_options \['restarts'\]: the case sets these itself"):
+        StudyCase(**kw, fit_options={"restarts": 3, "pair_damping": 0.1})
 
 
 def test_the_reported_time_starts_at_started(tmp_path):

@@ -131,6 +131,10 @@ class StudyCase:
     def __post_init__(self):
         if self.fit not in ("select", "flutter"):
             raise ValueError(f"fit must be 'select' or 'flutter', got {self.fit!r}")
+        own = sorted(set(self.fit_options) & {"restarts", "backward_table", "max_states", "tol", "formulation",
+                                              "system", "speeds"})
+        if own:
+            raise ValueError(f"fit_options {own}: the case sets these itself (its attributes of those names)")
         if self.fit == "flutter" and self.backward_table is not None:
             raise ValueError("fit='flutter' handles real systems: a case with a backward_table needs fit='select'")
         if self.units is None:
