@@ -412,3 +412,25 @@ def test_a_flutter_aware_fit_case(tmp_path):
     with pytest.raises(ValueError, match="backward_table"):
         StudyCase(name="x", title="x", system=case.system, table=case.table, velocities=case.velocities,
                   backward_table=case.table, fit="flutter")
+
+
+def test_rerun_lines_name_only_what_the_command_line_takes():
+    """The report's fit command line: the CLI's flags for the options it has (for the formulation that takes them),
+    the others in a comment line; speeds not evenly spaced listed one by one."""
+    from flutter.study._report import _rerun
+
+    fit = {"criterion": "J", "method": "ms", "tol": 0.01, "largest_size": 4, "model_file": "m.npz",
+           "options": {"pair_damping": 0.1, "pole_bounds": (-5.0, -0.01)}}
+    res = {"table": {"file": "t.csv", "system_file": "s.npz"}, "speed_range": [1.0, 2.0], "n_speeds": 3,
+           "speeds": [1.0, 1.5, 2.0], "fit": fit}
+    lines = _rerun(res)
+    assert lines[0] == "flutter fit t.csv --auto --poles 4 --tol 0.01 --restarts 1 --out my_model.npz"
+    assert lines[1].startswith("flutter sweep m.npz --system s.npz --speeds 1:2:3 ")
+    assert lines[-1] == ("# the fit also had options the command line does not take: pair_damping=0.1, "
+                         "pole_bounds=(-5.0, -0.01)")
+    fit.update(method="ms-complex", tol=None)
+    res["speeds"] = [1.0, 1.2, 2.0]
+    lines = _rerun(res)
+    assert lines[0] == ("flutter fit t.csv --method ms-complex --auto --poles 4 --budget --pair-damping 0.1 "
+                        "--restarts 1 --out my_model.npz")
+    assert "--speeds 1,1.2,2 " in lines[1] and lines[-1].endswith(": pole_bounds=(-5.0, -0.01)")

@@ -68,8 +68,8 @@ def _starts(fit):
     return text
 
 
-#: Fit options the command line takes (``flutter fit``), by their flags.
-_FIT_FLAGS = {"pair_damping": "--pair-damping"}
+#: Fit options the command line takes (``flutter fit``), by their flags, and the formulations it takes them for.
+_FIT_FLAGS = {"pair_damping": ("--pair-damping", ("ms-complex",))}
 
 
 def _rerun(res):
@@ -87,9 +87,10 @@ def _rerun(res):
         speeds = ",".join(f"{v:.12g}" for v in V)
     units = " --units omega_theta" if res.get("nondimensional") else ""
     method = "" if fit.get("method", "ms") == "ms" else f" --method {fit['method']}"
-    given = fit.get("options", {})
-    options = "".join(f" {_FIT_FLAGS[key]} {value:g}" for key, value in given.items() if key in _FIT_FLAGS)
-    others = {key: value for key, value in given.items() if key not in _FIT_FLAGS}
+    given, name = fit.get("options", {}), fit.get("method", "ms")
+    flagged = {key for key in given if key in _FIT_FLAGS and name in _FIT_FLAGS[key][1]}
+    options = "".join(f" {_FIT_FLAGS[key][0]} {value:g}" for key, value in given.items() if key in flagged)
+    others = {key: value for key, value in given.items() if key not in flagged}
     if fit.get("criterion") == "flutter":
         refit = (f"flutter fit {tab['file']}{method} --system {tab['system_file']} --speeds {speeds} "
                  f"--poles {fit['largest_size']}{options} --restarts {fit.get('restarts', 1)} --out my_model.npz")
