@@ -117,7 +117,10 @@ def _poles_axes(ax, models, table):
             ax.plot(r.real[pair], np.full(int(pair.sum()), n), "o", ms=8, mfc="none", label=f"{label} (Re, pairs)")
     kpos = table.k[table.k > 0]
     ax.axvspan(-table.k[-1], -(kpos.min() if kpos.size else 0.0), color="0.9", label="-(tabulated k range)")
-    ax.set_yticks(range(len(models)), list(models))
+    # one model (the selection's, the flutter fit's): named by the legend; its tick label ran into the next panel
+    ax.set_yticks(range(len(models)), list(models) if len(models) > 1 else [""])
+    if len(models) == 1:
+        ax.tick_params(axis="y", length=0)
     ax.set_xlabel("reduced pole r (s = p c / V)")
     ax.set_ylim(-0.8, len(models) - 0.2)
     ax.grid(True, alpha=0.3)
