@@ -193,8 +193,9 @@ def cmd_fit(args):
     args.poles = 4 if args.poles is None else args.poles
     args.restarts = 5 if args.restarts is None else args.restarts
     failure = None
+    # the rule of --auto: a target J, or None (a state budget)
+    tol = (None if args.budget else 1e-2 if args.tol is None else args.tol) if args.auto else None
     if args.auto:
-        tol = None if args.budget else 1e-2 if args.tol is None else args.tol
         max_states = form.states(args.poles, table.n_modes)[1]  # --poles is the largest size (Roger: m states per lag)
         sel = rfa.select_poles(table, formulation=form.name, max_states=max_states, tol=tol,
                                restarts=args.restarts, seed=args.seed, backward_table=back, **extra)
@@ -212,7 +213,7 @@ def cmd_fit(args):
     poles = [p if isinstance(p, float) else [p.real, p.imag] for p in model.poles.tolist()]  # pairs: [Re, Im]
     report = {"model": str(out), "method": args.method, "auto": bool(args.auto),
               "rule": ("budget" if args.budget else "tol") if args.auto else None,
-              "tol": (None if args.budget else 1e-2 if args.tol is None else args.tol) if args.auto else None,
+              "tol": tol,
               "n_states": model.n_states,
               "poles": poles, "J": float(err.J), "max_relative_error": float(err.max_relative_error)}
     if args.json:

@@ -60,8 +60,8 @@ structure is used:
   Sanathanan-Koerner iteration with common poles (with complex pairs only), then random
   poles as in the paper; D, E of each start by a few alternating least-squares sweeps
   (Appendix A). The user's ``initial_poles`` are the first of the ``restarts`` starts (with
-  one, the warm start alone is fitted; :func:`rfa.fit_for_flutter` gives its warm-started
-  fits one restart more, a log-spaced start beside the warm one); the continuation start
+  one, the warm start alone is fitted; :func:`rfa.fit_for_flutter` runs at least two
+  starts in its warm-started fits, the warm one and log-spaced poles); the continuation start
   comes on top of them. The starts stop once two of them reach the same J (to 1e-5): the minimum
   has then been found twice (the typical section's five starts all reach the same J).
   A later start replaces an earlier one only with a J lower by more than 1e-8 (relative),

@@ -20,6 +20,7 @@ from .checks import integer, positive
 from ._error import fit_error
 from ._fitdata import FitData, TooFewDataError, check_pole_bounds
 from ._for_flutter import _criterion, _fit_normalisation, _fit_size, _sizes
+from ._minimum_state import _TIE
 from ._registry import get_formulation
 from ._roger_lags import optimize_roger_lags  # noqa: F401  (its former home)
 
@@ -27,9 +28,8 @@ __all__ = ["PoleSelection", "SelectionPoint", "select_poles"]
 
 log = logging.getLogger(__name__)
 
-#: J of two sizes closer than this (relative), or both below _EXACT_J (exact to rounding), are a tie, which
-#: the smaller model wins (tol=None)
-_TIE = 1e-8
+#: J of two sizes both below this (exact to rounding) are a tie, as are J closer than the fits' own _TIE
+#: (relative): the smaller model wins (tol=None)
 _EXACT_J = 1e-12
 
 
@@ -281,7 +281,7 @@ def select_poles(table, formulation="ms", *, max_states=8, tol=1e-3, restarts=3,
     elif chosen is None:
         warnings.warn(f"select_poles: no {formulation} model with at most {max_states} states reaches J <= {tol:g} "
                       f"(best J = {min(p.J for p in points):.4g})", RuntimeWarning, stacklevel=2)
-    return PoleSelection(formulation, None if tol is None else float(tol), points, _pareto(points), chosen)
+    return PoleSelection(formulation, tol, points, _pareto(points), chosen)
 
 
 def _select_for_flutter(table, form, system, speeds, *, max_states, tol, restarts, seed, weights, match_steady,

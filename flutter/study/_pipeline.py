@@ -497,9 +497,8 @@ def _selected_fit(case, form):
         for run in pt.model.fit_info.get("restarts", ()):
             if run.get("start") not in starts:
                 starts.append(run.get("start"))
-    # sizes as select_poles counts them (poles; lags for Roger), for the command line that reruns the fit
-    size = next(pt.n_poles for pt in selection.points if pt.model is model)
-    return model, {"criterion": "J", "front": front, "starts": [str(x) for x in starts], "size": size,
+    # the largest size as select_poles counts it (poles; lags for Roger), for the command line that reruns the fit
+    return model, {"criterion": "J", "front": front, "starts": [str(x) for x in starts],
                    "largest_size": selection.points[-1].n_poles}
 
 
@@ -517,8 +516,7 @@ def _flutter_fit(case, form):
     record = {
         # the largest size as the command line's --poles counts it (lags for Roger: m states each)
         "largest_size": max([n for n in range(1, most + 1) if form.states(n, m)[1] <= most] or [1]),
-        "criterion": "flutter", "status": fit.status, "max_states": int(max(it.n_states for it in fit.iterations)
-                                                                        if case.max_states is None else case.max_states),
+        "criterion": "flutter", "status": fit.status, "max_states": most,
         "n_speeds": int(np.size(case.velocities)), "tol_met": fit.converged, "k_max": fit.k_max,
         "n_k_fit": int(fit.table.n_k), "tolerances": {k: float(v) for k, v in fit.tolerances.items()},
         "reference_flutter": None if ref is None else [float(ref[0]), float(ref[1])],

@@ -86,8 +86,8 @@ def _rerun(res):
     else:  # speeds not evenly spaced: all of them
         speeds = ",".join(f"{v:.12g}" for v in V)
     units = " --units omega_theta" if res.get("nondimensional") else ""
-    method = "" if fit.get("method", "ms") == "ms" else f" --method {fit['method']}"
     given, name = fit.get("options", {}), fit.get("method", "ms")
+    method = "" if name == "ms" else f" --method {name}"
     flagged = {key for key in given if key in _FIT_FLAGS and name in _FIT_FLAGS[key][1]}
     options = "".join(f" {_FIT_FLAGS[key][0]} {value:g}" for key, value in given.items() if key in flagged)
     others = {key: value for key, value in given.items() if key not in flagged}
