@@ -7,7 +7,10 @@ on where IPOPT was). The solver returns normally and the caller would go on with
 start, or return the interrupted iterate as a result. :func:`solve` is the one way rfa calls
 an IPOPT solver: it records the interrupt while the solver runs and raises it again as soon as
 the solver returns, so a fit stops at once with ``KeyboardInterrupt`` (the command line turns
-it into exit status 130).
+it into exit status 130). Building a solver calls the Python callbacks too (CasADi derives the
+gradient through them); an interrupt there comes out of CasADi as a ``RuntimeError`` that
+ends in "KeyboardInterrupt" (a Ctrl-C of the main job was reported as a failed case, exit 1):
+:func:`callback_nlp` builds under :func:`interruptible`, which raises the interrupt instead.
 """
 
 from __future__ import annotations
@@ -27,7 +30,8 @@ def interruptible():
 
     While the block runs, SIGINT goes through a handler that calls the previous Python handler
     (``signal.default_int_handler`` raises ``KeyboardInterrupt``) and keeps the exception it
-    raised; after the block that exception is raised again. Previous handlers that do not raise
+    raised; after the block that exception is raised again, also in place of an error the block
+    raised after it (C++ code that wrapped the interrupt into its own). Previous handlers that do not raise
     (a handler asking for a graceful stop) keep their meaning. Outside the main thread, or when
     SIGINT is ignored or left to the operating system, nothing is installed (the signal does not
     reach Python code there).
@@ -55,6 +59,10 @@ def interruptible():
     signal.signal(signal.SIGINT, handler)
     try:
         yield
+    except Exception as exc:
+        if caught:  # the interrupt, wrapped by the C++ code it went through (CasADi: RuntimeError)
+            raise caught[0] from exc
+        raise
     finally:
         signal.signal(signal.SIGINT, previous)
     if caught:
@@ -241,8 +249,9 @@ def callback_nlp(name, n, oracle, A=None, options=None, monitor=None):
     extra = {}
     if monitor is not None:
         extra["iteration_callback"] = Monitor(f"{name}_monitor", monitor, n, A.shape[0])
-    solver = ca.nlpsol(name, "ipopt", {"x": x, "f": f(x), "g": g},
-                       {"print_time": False, "hess_lag": hess, **extra, **(options or {})})
+    with interruptible():  # building runs the callbacks (the gradient is derived through them)
+        solver = ca.nlpsol(name, "ipopt", {"x": x, "f": f(x), "g": g},
+                           {"print_time": False, "hess_lag": hess, **extra, **(options or {})})
     return _Solver(solver, (f, hess, *extra.values()))
 
 

@@ -77,6 +77,36 @@ def test_interruptible_reraises_what_the_handler_raised_and_restores_it(default_
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
 
+def test_interruptible_raises_the_interrupt_that_cpp_code_wrapped(default_sigint):
+    """CasADi turns a KeyboardInterrupt raised in a Python callback while it builds a solver into a RuntimeError
+    (seen: Ctrl-C of flutter study during an ms-complex fit's nlpsol, reported as a failed case with exit 1)."""
+    with pytest.raises(KeyboardInterrupt) as exc:
+        with _ipopt.interruptible():
+            try:
+                signal.raise_signal(signal.SIGINT)
+            except KeyboardInterrupt:
+                raise RuntimeError("Error in Call::ad_reverse for 'minimum_state_f': KeyboardInterrupt") from None
+    assert isinstance(exc.value.__cause__, RuntimeError)
+    with pytest.raises(RuntimeError, match="not an interrupt"):  # other errors pass through
+        with _ipopt.interruptible():
+            raise RuntimeError("not an interrupt")
+
+
+def test_callback_nlp_builds_its_solver_interruptibly(default_sigint, monkeypatch):
+    """A SIGINT while nlpsol builds the solver (CasADi calls the callbacks then) is a KeyboardInterrupt."""
+    import casadi as ca
+
+    def nlpsol(*args, **kwargs):  # what CasADi does with an interrupt in a callback while it builds
+        try:
+            signal.raise_signal(signal.SIGINT)
+        except KeyboardInterrupt:
+            raise RuntimeError("Gradient generation failed: KeyboardInterrupt") from None
+
+    monkeypatch.setattr(ca, "nlpsol", nlpsol)
+    with pytest.raises(KeyboardInterrupt):
+        _ipopt.callback_nlp("x", 1, lambda x, order: 0.0)
+
+
 def test_interruptible_leaves_an_ignored_sigint_alone():
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
